@@ -24,7 +24,7 @@ use crate::equilibrium::{
     ContactState, Discrete, Newton, SolveStats, clamp_radii, residual3, solve_particle,
 };
 use crate::plant::Plant;
-use crate::radau::{self, V4};
+use crate::radau::{self, M4, V4};
 use nalgebra::{SMatrix, SVector, Vector2};
 use ode_solvers::{Dopri5, System, Vector4};
 use std::cell::RefCell;
@@ -40,12 +40,18 @@ type M3 = SMatrix<f64, 3, 3>;
 const CHORD_CONTRACTION: f64 = 0.3;
 
 /// The linearisation kept between chord solves: the inverse Jacobian J_x⁻¹ of the particle
-/// residual in its unknowns and the sensitivity S = −J_x⁻¹·J_c of the unknowns to the tip
-/// position (nm per nm), which predicts the next solution from the last one.
+/// residual in its unknowns, the sensitivity S = −J_x⁻¹·J_c of the unknowns to the tip
+/// position (nm per nm), which predicts the next solution from the last one and gives the
+/// particle velocity ẏ_p = S₀·ċ_t, and the total derivative G = ∂F_p/∂c_t + ∂F_p/∂x·S of the
+/// tip's force on the particle along the equilibrium (N per nm), which gives the lever
+/// Jacobian. `tip` is where it was taken (m): `inverse` is improved by the quasi-Newton
+/// updates of later solves, S and G stay those of `tip`.
 #[derive(Debug, Clone, Copy)]
 struct Chord {
     inverse: M3,
     sensitivity: SMatrix<f64, 3, 2>,
+    force_gradient: SMatrix<f64, 2, 2>,
+    tip: Vector2<f64>,
 }
 
 /// Finite-difference linearisation of the particle residual `res(tip, x)` at (`tip` m, `x`
@@ -56,40 +62,55 @@ where
     F: Fn(Vector2<f64>, &V3) -> Option<(V3, ContactState)>,
 {
     stats.residual_evaluations += 1;
-    let (r, _) = res(tip, x)?;
+    let (r, state) = res(tip, x)?;
     let mut jac = M3::zeros();
+    let mut push_x = SMatrix::<f64, 2, 3>::zeros();
     for j in 0..3 {
         let h = 1e-6 * (1.0 + x[j].abs() * 1e-3);
         let mut xp = *x;
         xp[j] += h;
         stats.residual_evaluations += 1;
-        let (rp, _) = res(tip, &xp)?;
+        let (rp, sp) = res(tip, &xp)?;
         jac.set_column(j, &((rp - r) / h));
+        push_x.set_column(j, &((sp.push - state.push) / h));
     }
     let mut jac_tip = SMatrix::<f64, 3, 2>::zeros();
+    let mut push_tip = SMatrix::<f64, 2, 2>::zeros();
     for j in 0..2 {
         let h = 1e-6;
         let mut tp = tip;
         tp[j] += h * NM;
         stats.residual_evaluations += 1;
-        let (rp, _) = res(tp, x)?;
+        let (rp, sp) = res(tp, x)?;
         jac_tip.set_column(j, &((rp - r) / h));
+        push_tip.set_column(j, &((sp.push - state.push) / h));
     }
     let inverse = jac.try_inverse()?;
+    let sensitivity = -(inverse * jac_tip);
     Some(Chord {
         inverse,
-        sensitivity: -(inverse * jac_tip),
+        sensitivity,
+        force_gradient: push_tip + push_x * sensitivity,
+        tip,
     })
 }
 
-/// Chord iterations x ← x − J₀⁻¹·r(x) from `x0` with a kept inverse Jacobian, with the step
+/// Quasi-Newton iterations x ← x − H·r(x) from `x0`, starting from a kept inverse Jacobian H
+/// that each step improves by Broyden's ("good") rank-one update of the inverse,
+/// H ← H + (s − H·y)·sᵀH/(sᵀH·y) with s the step and y the change of the residual (Dennis &
+/// Schnabel, *Numerical Methods for Unconstrained Optimization*, §8.1), with the step
 /// limits, convergence test (step below `tolerance_nm`, residual below 1e-6) and result of
 /// `equilibrium`'s Newton. `None` when a step contracts by less than `contraction` (the kept
 /// Jacobian is too stale) or the iteration fails.
+///
+/// The update matters here: the particle residual is ill-conditioned (a sliding particle's
+/// balance row hardly depends on its position, 0.09 nN/nm against ~40 nN/nm in the contact
+/// rows), so a kept inverse from a nearby tip position contracts by only ~1/6 per step
+/// without it; the updated inverse also serves the next solves.
 fn chord_iterations<F>(
     res: &F,
     x0: V3,
-    inverse: &M3,
+    inverse: &mut M3,
     cfg: &Newton,
     contraction: f64,
     stats: &mut SolveStats,
@@ -99,15 +120,21 @@ where
 {
     let mut x = x0;
     let mut previous = f64::INFINITY;
-    let mut converged = false;
+    let mut last: Option<(V3, V3)> = None;
     for _ in 0..cfg.max_iterations {
         stats.residual_evaluations += 1;
         let (r, state) = res(&x)?;
-        if converged {
-            return (r.amax() < 1e-6).then_some((x, state));
+        if let Some((s, r_prev)) = last {
+            let y = r - r_prev;
+            let hy = *inverse * y;
+            let denom = s.dot(&hy);
+            if denom.abs() > 1e-12 * s.norm() * hy.norm() {
+                let update = (s - hy) * (inverse.transpose() * s).transpose() / denom;
+                *inverse += update;
+            }
         }
         stats.iterations += 1;
-        let step = -(inverse * r);
+        let step = -(*inverse * r);
         // limit the step: 5 nm on the particle position, half the radius on the radii
         let mut scale: f64 = 1.0;
         for j in 0..3 {
@@ -121,14 +148,39 @@ where
             }
         }
         let norm = step.amax() * scale;
+        // converged: the correction from x is below the tolerance, so x and its state are
+        // the solution to it (no residual evaluation after the last step)
+        if norm < cfg.tolerance_nm && scale == 1.0 {
+            return (r.amax() < 1e-6).then_some((x, state));
+        }
         if norm > contraction * previous {
             return None;
         }
         x += step * scale;
+        last = Some((step * scale, r));
         previous = norm;
-        converged = norm < cfg.tolerance_nm && scale == 1.0;
     }
     None
+}
+
+/// The particle residual at (tip m, x scaled) with the radii clamped to their bounds.
+fn particle_residual<'a>(
+    plant: &'a Plant,
+    disc: &'a Discrete,
+) -> impl Fn(Vector2<f64>, &V3) -> Option<(V3, ContactState)> + 'a {
+    move |tip: Vector2<f64>, x: &V3| {
+        let mut x = *x;
+        let (mut a_t, mut a_s) = (x[1], x[2]);
+        clamp_radii(plant, &mut a_t, &mut a_s);
+        x[1] = a_t;
+        x[2] = a_s;
+        residual3(plant, disc, tip, &x)
+    }
+}
+
+/// The scaled particle unknowns [y_p, a_t, a_s] (nm) of a contact state.
+fn unknowns(s: &ContactState) -> V3 {
+    V3::new(s.particle.x, s.tip_radius, s.substrate_radius) / NM
 }
 
 /// Solves the particle unknowns at a tip position (m) like
@@ -147,28 +199,22 @@ fn solve_particle_chord(
     kept: &mut Option<Chord>,
     stats: &mut SolveStats,
 ) -> Option<ContactState> {
-    let res = |tip: Vector2<f64>, x: &V3| {
-        let mut x = *x;
-        let (mut a_t, mut a_s) = (x[1], x[2]);
-        clamp_radii(plant, &mut a_t, &mut a_s);
-        x[1] = a_t;
-        x[2] = a_s;
-        residual3(plant, disc, tip, &x)
-    };
+    let res = particle_residual(plant, disc);
     let at_tip = |x: &V3| res(tip, x);
-    let last = V3::new(from.particle.x, from.tip_radius, from.substrate_radius) / NM;
+    let last = unknowns(from);
     let shift = (tip - from.tip) / NM;
     for fresh in [false, true] {
         let predicted = |k: &Option<Chord>| k.map_or(last, |k| last + k.sensitivity * shift);
         if fresh || kept.is_none() {
             *kept = linearise(&res, tip, &predicted(kept), stats);
         }
-        let Some(chord) = *kept else { break };
+        let Some(mut chord) = *kept else { break };
         let contraction = if fresh { 1.0 } else { CHORD_CONTRACTION };
         let x0 = predicted(kept);
         if let Some((x, state)) =
-            chord_iterations(&at_tip, x0, &chord.inverse, cfg, contraction, stats)
+            chord_iterations(&at_tip, x0, &mut chord.inverse, cfg, contraction, stats)
         {
+            *kept = Some(chord);
             stats.solves += 1;
             return (x[1] > plant.tip_radius_min / NM).then_some(state);
         }
@@ -226,14 +272,43 @@ impl BasePath {
     }
 }
 
+/// How many solved contacts are kept as starting points of the next prediction.
+const RECENT: usize = 4;
+
 struct Shared {
     guess: [f64; 3],
     stats: SolveStats,
     /// The linearisation kept for the chord solves.
     chord: Option<Chord>,
-    /// The last solved contact, the base of the next prediction and a cache for a repeated
-    /// tip position.
-    last_solved: ContactState,
+    /// The last solved contacts (a ring, `next` the slot to overwrite): a cache for a
+    /// repeated tip position, and the starting points of the next prediction. Each solve
+    /// starts from the one whose tip is nearest, so the three Radau stages, revisited at every
+    /// Newton iteration, each start from their own last solution instead of another stage's.
+    recent: [ContactState; RECENT],
+    next: usize,
+}
+
+impl Shared {
+    /// The kept contact nearest to `tip`, and whether it is exactly there.
+    fn nearest(&self, tip: Vector2<f64>) -> (ContactState, bool) {
+        let best = self
+            .recent
+            .iter()
+            .min_by(|a, b| {
+                (a.tip - tip)
+                    .norm_squared()
+                    .total_cmp(&(b.tip - tip).norm_squared())
+            })
+            .copied()
+            .unwrap_or(self.recent[0]);
+        (best, best.tip == tip)
+    }
+
+    fn keep(&mut self, state: ContactState) {
+        self.recent[self.next] = state;
+        self.next = (self.next + 1) % RECENT;
+        self.guess = [state.particle.x, state.tip_radius, state.substrate_radius];
+    }
 }
 
 struct Lever<'a> {
@@ -272,26 +347,21 @@ impl Lever<'_> {
     /// Contact state for a tip position (SI), warm-started.
     fn contact(&self, tip: Vector2<f64>) -> Option<ContactState> {
         let mut sh = self.shared.borrow_mut();
-        if sh.last_solved.tip == tip {
-            return Some(sh.last_solved);
+        let (from, exact) = sh.nearest(tip);
+        if exact {
+            return Some(from);
         }
-        let Shared {
-            chord,
-            stats,
-            last_solved,
-            ..
-        } = &mut *sh;
+        let Shared { chord, stats, .. } = &mut *sh;
         let state = solve_particle_chord(
             self.plant,
             &self.disc,
             tip,
-            last_solved,
+            &from,
             &self.newton,
             chord,
             stats,
         )?;
-        sh.guess = [state.particle.x, state.tip_radius, state.substrate_radius];
-        sh.last_solved = state;
+        sh.keep(state);
         Some(state)
     }
 
@@ -312,11 +382,46 @@ impl Lever<'_> {
         Some(V4::new(y[2], y[3], acc.x, acc.y))
     }
 
-    /// Particle velocity (m/s) and contact at a scaled lever state; `None` without contact.
+    /// The contact at `tip` (m) and the linearisation there, taken fresh unless the kept one
+    /// is from that tip (it then also becomes the kept one for the next chord solves).
+    fn linearised(&self, tip: Vector2<f64>) -> Option<(ContactState, Chord)> {
+        let now = self.contact(tip)?;
+        let mut sh = self.shared.borrow_mut();
+        if let Some(k) = sh.chord.filter(|k| k.tip == tip) {
+            return Some((now, k));
+        }
+        let res = particle_residual(self.plant, &self.disc);
+        let chord = linearise(&res, tip, &unknowns(&now), &mut sh.stats);
+        sh.chord = chord;
+        Some((now, chord?))
+    }
+
+    /// Particle velocity ẏ_p = S₀·ċ_t (m/s; S₀ the particle row of the sensitivity at the
+    /// tip, implicit-function theorem on the particle residual) and the contact at a scaled
+    /// lever state; `None` without contact.
     fn particle_velocity(&self, y: &V4) -> Option<(f64, ContactState)> {
         let (tip, vel) = unscale(y);
-        let now = self.contact(tip)?;
-        Some((particle_speed(self, tip, vel, &now)?, now))
+        let (now, chord) = self.linearised(tip)?;
+        Some((chord.sensitivity.row(0).dot(&vel.transpose()), now))
+    }
+
+    /// The Jacobian ∂f/∂y of the scaled right-hand side at the lever state `y`, from the
+    /// linearisation of the particle solve there (no finite differences of the right-hand
+    /// side, so no particle solves): with F_tip = −F_p and G = dF_p/dc_t along the
+    /// equilibrium, ∂c̈_t/∂c_t = −(K_lab + G)/m_t and ∂c̈_t/∂ċ_t = −c/m_t, in nm, nm/µs, µs.
+    fn jacobian(&self, y: &V4) -> Option<M4> {
+        let (tip, _) = unscale(y);
+        let (_, chord) = self.linearised(tip)?;
+        let p = self.plant;
+        let stiffness = (p.stiffness + chord.force_gradient / NM) * (-US * US / p.tip_mass);
+        let damping = -p.damping / p.tip_mass * US;
+        let mut jac = M4::zeros();
+        jac[(0, 2)] = 1.0;
+        jac[(1, 3)] = 1.0;
+        jac.fixed_view_mut::<2, 2>(2, 0).copy_from(&stiffness);
+        jac[(2, 2)] = damping;
+        jac[(3, 3)] = damping;
+        Some(jac)
     }
 }
 
@@ -325,21 +430,6 @@ fn unscale(y: &V4) -> (Vector2<f64>, Vector2<f64>) {
         Vector2::new(y[0], y[1]) * NM,
         Vector2::new(y[2], y[3]) * (NM / US),
     )
-}
-
-/// Particle velocity ẏ_p = ∇Y(c_t)·ċ_t by a forward difference along the tip velocity, m/s.
-fn particle_speed(
-    lever: &Lever<'_>,
-    tip: Vector2<f64>,
-    vel: Vector2<f64>,
-    now: &ContactState,
-) -> Option<f64> {
-    let h = 1e-12 / vel.norm().max(1e-9); // 1 pm of tip travel
-    let ahead = lever.contact(tip + vel * h)?;
-    let mut sh = lever.shared.borrow_mut();
-    sh.guess = [now.particle.x, now.tip_radius, now.substrate_radius];
-    sh.last_solved = *now;
-    Some((ahead.particle.x - now.particle.x) / h)
 }
 
 /// Locates the re-stick inside the accepted step from (t, y) of size h (µs) with stage
@@ -420,7 +510,8 @@ pub fn integrate(
         guess: [start.particle.x, start.tip_radius, start.substrate_radius],
         stats: SolveStats::default(),
         chord: None,
-        last_solved: *start,
+        recent: [*start; RECENT],
+        next: 0,
     }));
     let lever = Lever {
         plant,
@@ -468,7 +559,7 @@ pub fn integrate(
         };
         // a fresh Jacobian every step: keeping it across steps (RADAU5's strategy) was tried
         // and lets the slip of the spring-block check end early
-        let Some(jac) = radau::jacobian(&rhs, t, &y, &f0) else {
+        let Some(jac) = lever.jacobian(&y) else {
             break DynamicEnd::Lost;
         };
         // a step, shrunk until Newton converges and the error is within the tolerance

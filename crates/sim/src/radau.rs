@@ -88,7 +88,9 @@ fn norm(v: &V4, y: &V4, tol: &Tolerance) -> f64 {
 }
 
 /// Jacobian ∂f/∂y at (t, y) by forward differences (`f0` = f(t, y)), with the increment
-/// 1e-7·max(|yⱼ|, 1) of each component.
+/// 1e-7·max(|yⱼ|, 1) of each component (the tests' problems; the dynamic phase builds its
+/// Jacobian from the particle linearisation).
+#[cfg(test)]
 pub(crate) fn jacobian<F>(rhs: &F, t: f64, y: &V4, f0: &V4) -> Option<M4>
 where
     F: Fn(f64, &V4) -> Option<V4>,
