@@ -21,7 +21,8 @@
 //! mean something.
 
 use crate::equilibrium::{
-    ContactState, Discrete, Newton, SolveStats, clamp_radii, residual3, solve_particle,
+    ContactState, Discrete, Frozen, Newton, SolveStats, clamp_radii, quasi_newton, residual3,
+    solve_particle, with_angle,
 };
 use crate::plant::Plant;
 use crate::radau::{self, M4, V4};
@@ -36,8 +37,7 @@ const US: f64 = 1e-6;
 type V3 = SVector<f64, 3>;
 type M3 = SMatrix<f64, 3, 3>;
 
-/// Largest ratio of successive chord steps before the kept Jacobian is refreshed.
-const CHORD_CONTRACTION: f64 = 0.3;
+use crate::equilibrium::CHORD_CONTRACTION;
 
 /// The linearisation kept between chord solves: the inverse Jacobian J_x⁻¹ of the particle
 /// residual in its unknowns, the sensitivity S = −J_x⁻¹·J_c of the unknowns to the tip
@@ -95,86 +95,19 @@ where
     })
 }
 
-/// Quasi-Newton iterations x ← x − H·r(x) from `x0`, starting from a kept inverse Jacobian H
-/// that each step improves by Broyden's ("good") rank-one update of the inverse,
-/// H ← H + (s − H·y)·sᵀH/(sᵀH·y) with s the step and y the change of the residual (Dennis &
-/// Schnabel, *Numerical Methods for Unconstrained Optimization*, §8.1), with the step
-/// limits, convergence test (step below `tolerance_nm`, residual below 1e-6) and result of
-/// `equilibrium`'s Newton. `None` when a step contracts by less than `contraction` (the kept
-/// Jacobian is too stale) or the iteration fails.
-///
-/// The update matters here: the particle residual is ill-conditioned (a sliding particle's
-/// balance row hardly depends on its position, 0.09 nN/nm against ~40 nN/nm in the contact
-/// rows), so a kept inverse from a nearby tip position contracts by only ~1/6 per step
-/// without it; the updated inverse also serves the next solves.
-fn chord_iterations<F>(
-    res: &F,
-    x0: V3,
-    inverse: &mut M3,
-    cfg: &Newton,
-    contraction: f64,
-    stats: &mut SolveStats,
-) -> Option<(V3, ContactState)>
-where
-    F: Fn(&V3) -> Option<(V3, ContactState)>,
-{
-    let mut x = x0;
-    let mut previous = f64::INFINITY;
-    let mut last: Option<(V3, V3)> = None;
-    for _ in 0..cfg.max_iterations {
-        stats.residual_evaluations += 1;
-        let (r, state) = res(&x)?;
-        if let Some((s, r_prev)) = last {
-            let y = r - r_prev;
-            let hy = *inverse * y;
-            let denom = s.dot(&hy);
-            if denom.abs() > 1e-12 * s.norm() * hy.norm() {
-                let update = (s - hy) * (inverse.transpose() * s).transpose() / denom;
-                *inverse += update;
-            }
-        }
-        stats.iterations += 1;
-        let step = -(*inverse * r);
-        // limit the step: 5 nm on the particle position, half the radius on the radii
-        let mut scale: f64 = 1.0;
-        for j in 0..3 {
-            let limit = if j == 0 {
-                5.0
-            } else {
-                0.5 * x[j].abs().max(1e-3)
-            };
-            if step[j].abs() * scale > limit {
-                scale = limit / step[j].abs();
-            }
-        }
-        let norm = step.amax() * scale;
-        // converged: the correction from x is below the tolerance, so x and its state are
-        // the solution to it (no residual evaluation after the last step)
-        if norm < cfg.tolerance_nm && scale == 1.0 {
-            return (r.amax() < 1e-6).then_some((x, state));
-        }
-        if norm > contraction * previous {
-            return None;
-        }
-        x += step * scale;
-        last = Some((step * scale, r));
-        previous = norm;
-    }
-    None
-}
-
 /// The particle residual at (tip m, x scaled) with the radii clamped to their bounds.
 fn particle_residual<'a>(
     plant: &'a Plant,
-    disc: &'a Discrete,
+    disc: &Discrete,
 ) -> impl Fn(Vector2<f64>, &V3) -> Option<(V3, ContactState)> + 'a {
+    let frozen = Frozen::new(disc);
     move |tip: Vector2<f64>, x: &V3| {
         let mut x = *x;
         let (mut a_t, mut a_s) = (x[1], x[2]);
         clamp_radii(plant, &mut a_t, &mut a_s);
         x[1] = a_t;
         x[2] = a_s;
-        residual3(plant, disc, tip, &x)
+        residual3(plant, &frozen, tip, &x)
     }
 }
 
@@ -211,12 +144,19 @@ fn solve_particle_chord(
         let Some(mut chord) = *kept else { break };
         let contraction = if fresh { 1.0 } else { CHORD_CONTRACTION };
         let x0 = predicted(kept);
-        if let Some((x, state)) =
-            chord_iterations(&at_tip, x0, &mut chord.inverse, cfg, contraction, stats)
-        {
+        if let Some((x, state)) = quasi_newton(
+            &at_tip,
+            x0,
+            &mut chord.inverse,
+            &[1, 2],
+            cfg.tolerance_nm,
+            cfg.max_iterations,
+            contraction,
+            stats,
+        ) {
             *kept = Some(chord);
             stats.solves += 1;
-            return (x[1] > plant.tip_radius_min / NM).then_some(state);
+            return (x[1] > plant.tip_radius_min / NM).then(|| with_angle(state));
         }
         if fresh {
             break;

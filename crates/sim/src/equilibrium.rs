@@ -113,7 +113,7 @@ type M3 = SMatrix<f64, 3, 3>;
 /// Evaluates the contact forces for the unknowns (SI); `None` when a radius is non-physical.
 fn forces(
     plant: &Plant,
-    disc: &Discrete,
+    frozen: &Frozen,
     tip: Vector2<f64>,
     y_p: f64,
     a_t: f64,
@@ -129,7 +129,13 @@ fn forces(
         return None;
     }
     let (cos_t, sin_t) = (d.x / dist, -d.y / dist);
-    let theta = sin_t.atan2(cos_t);
+    let disc = &frozen.disc;
+    // a slipping tip's residuals do not need θ: it is set once the solve has converged
+    // ([`with_angle`]), which saves an `atan2` per residual
+    let theta = match disc.tip {
+        TipMode::Stick { anchor } => anchor + angle_from(frozen.anchor, cos_t, sin_t),
+        TipMode::Slip { .. } => f64::NAN,
+    };
     let normal = Vector2::new(cos_t, -sin_t);
     let tangent = Vector2::new(sin_t, cos_t);
     let delta_t = plant.tip_pair.indentation_from_radius(a_t);
@@ -163,6 +169,56 @@ fn forces(
     let r_geom = delta_t - (plant.contact_distance() - dist);
     let r_load = plant.substrate_pair.load_from_radius(a_s) - load_s;
     Some((state, r_geom, r_load))
+}
+
+/// A discrete state with what its residuals need precomputed: (sin θ_a, cos θ_a) of a
+/// sticking tip's anchor (0 and 1 otherwise), so a residual needs no trigonometry.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Frozen {
+    /// The discrete state.
+    pub disc: Discrete,
+    anchor: (f64, f64),
+}
+
+impl Frozen {
+    /// Precomputes the residual constants of `disc`.
+    pub(crate) fn new(disc: &Discrete) -> Frozen {
+        let anchor = match disc.tip {
+            TipMode::Stick { anchor } => anchor.sin_cos(),
+            TipMode::Slip { .. } => (0.0, 1.0),
+        };
+        Frozen {
+            disc: *disc,
+            anchor,
+        }
+    }
+}
+
+/// The angle θ − θ_a (rad) of the unit vector (cos θ, sin θ) from the reference angle θ_a:
+/// atan(u) of u = tan(θ − θ_a) = (sinθ·cosθ_a − cosθ·sinθ_a)/(cosθ·cosθ_a + sinθ·sinθ_a). Near
+/// the reference (|u| ≤ 0.05, about 2.9°: a sticking tip stays much closer to its anchor) by
+/// the odd series u − u³/3 + … + u⁹/9, whose first omitted term u¹¹/11 is below 5e-16; farther
+/// out by `atan2`. The series saves the `atan2` of every residual evaluation of a sticking tip.
+fn angle_from((sin_r, cos_r): (f64, f64), cos_t: f64, sin_t: f64) -> f64 {
+    let y = sin_t * cos_r - cos_t * sin_r;
+    let x = cos_t * cos_r + sin_t * sin_r;
+    if x > 0.0 && y.abs() <= 0.05 * x {
+        let u = y / x;
+        let u2 = u * u;
+        u * (1.0 + u2 * (-1.0 / 3.0 + u2 * (0.2 + u2 * (-1.0 / 7.0 + u2 / 9.0))))
+    } else {
+        y.atan2(x)
+    }
+}
+
+/// The state with its contact angle θ = atan2(−(z_p − z_t), y_p − y_t) set, if the residual
+/// evaluation left it out (a slipping tip).
+pub(crate) fn with_angle(mut s: ContactState) -> ContactState {
+    if s.theta.is_nan() {
+        let d = s.particle - s.tip;
+        s.theta = (-d.y).atan2(d.x);
+    }
+    s
 }
 
 /// The particle horizontal-balance residual, N.
@@ -232,12 +288,13 @@ pub fn guess_from(state: &ContactState) -> [f64; 5] {
 
 fn residual5(
     plant: &Plant,
-    disc: &Discrete,
+    frozen: &Frozen,
     base: Vector2<f64>,
     x: &V5,
 ) -> Option<(V5, ContactState)> {
+    let disc = &frozen.disc;
     let tip = Vector2::new(x[0], x[1]) * NM;
-    let (state, r_geom, r_load) = forces(plant, disc, tip, x[2] * NM, x[3] * NM, x[4] * NM)?;
+    let (state, r_geom, r_load) = forces(plant, frozen, tip, x[2] * NM, x[3] * NM, x[4] * NM)?;
     let lever = tip - base - plant.compliance * state.tip_force();
     let r = V5::new(
         lever.x / NM,
@@ -253,11 +310,12 @@ fn residual5(
 /// scaled as in the module doc (nN, nm); `None` when a radius is non-physical.
 pub(crate) fn residual3(
     plant: &Plant,
-    disc: &Discrete,
+    frozen: &Frozen,
     tip: Vector2<f64>,
     x: &V3,
 ) -> Option<(V3, ContactState)> {
-    let (state, r_geom, r_load) = forces(plant, disc, tip, x[0] * NM, x[1] * NM, x[2] * NM)?;
+    let disc = &frozen.disc;
+    let (state, r_geom, r_load) = forces(plant, frozen, tip, x[0] * NM, x[1] * NM, x[2] * NM)?;
     let r = V3::new(balance(plant, disc, &state) / NN, r_geom / NM, r_load / NN);
     r.iter().all(|v| v.is_finite()).then_some((r, state))
 }
@@ -273,6 +331,108 @@ pub(crate) fn clamp_radii(plant: &Plant, a_t: &mut f64, a_s: &mut f64) {
     }
 }
 
+/// Forward-difference Jacobian of `res` at `x` (with r = res(x)), increments
+/// 1e-6·(1 + 10⁻³·|xⱼ|) of the scaled unknowns; `None` where a neighbouring point is
+/// non-physical.
+pub(crate) fn fd_jacobian<const N: usize, S, F>(
+    res: &F,
+    x: &SVector<f64, N>,
+    r: &SVector<f64, N>,
+    stats: &mut SolveStats,
+) -> Option<SMatrix<f64, N, N>>
+where
+    F: Fn(&SVector<f64, N>) -> Option<(SVector<f64, N>, S)>,
+{
+    let mut jac = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        let h = 1e-6 * (1.0 + x[j].abs() * 1e-3);
+        let mut xp = *x;
+        xp[j] += h;
+        stats.residual_evaluations += 1;
+        let (rp, _) = res(&xp)?;
+        jac.set_column(j, &((rp - r) / h));
+    }
+    Some(jac)
+}
+
+/// Largest ratio of successive quasi-Newton steps before a kept Jacobian counts as stale.
+pub(crate) const CHORD_CONTRACTION: f64 = 0.3;
+
+/// Quasi-Newton iterations x ← x − H·r(x) from `x0`, starting from a kept inverse Jacobian H
+/// that each step improves by Broyden's ("good") rank-one update of the inverse,
+/// H ← H + (s − H·y)·sᵀH/(sᵀH·y) with s the step and y the change of the residual (Dennis &
+/// Schnabel, *Numerical Methods for Unconstrained Optimization*, §8.1), with the step
+/// limits and result of `equilibrium`'s Newton; converged when every component of the
+/// correction is below `tolerance` (scaled units) or the rounding of that unknown, and the
+/// residual below 1e-6. `None` when a step contracts by less than `contraction` (the kept
+/// Jacobian is too stale) or the iteration fails.
+///
+/// `radii` lists the unknowns that are contact radii (steps limited to half their value;
+/// other unknowns to 5 nm). The update matters: the particle residual is ill-conditioned (a sliding particle's
+/// balance row hardly depends on its position, 0.09 nN/nm against ~40 nN/nm in the contact
+/// rows), so a kept inverse from a nearby tip position contracts by only ~1/6 per step
+/// without it; the updated inverse also serves the next solves.
+pub(crate) fn quasi_newton<const N: usize, S, F>(
+    res: &F,
+    x0: SVector<f64, N>,
+    inverse: &mut SMatrix<f64, N, N>,
+    radii: &[usize],
+    tolerance: f64,
+    max_iterations: usize,
+    contraction: f64,
+    stats: &mut SolveStats,
+) -> Option<(SVector<f64, N>, S)>
+where
+    F: Fn(&SVector<f64, N>) -> Option<(SVector<f64, N>, S)>,
+{
+    let mut x = x0;
+    let mut previous = f64::INFINITY;
+    let mut last: Option<(SVector<f64, N>, SVector<f64, N>)> = None;
+    for _ in 0..max_iterations {
+        stats.residual_evaluations += 1;
+        let (r, state) = res(&x)?;
+        if let Some((s, r_prev)) = last {
+            let y = r - r_prev;
+            let hy = *inverse * y;
+            let denom = s.dot(&hy);
+            if denom.abs() > 1e-12 * s.norm() * hy.norm() {
+                let update = (s - hy) * (inverse.transpose() * s).transpose() / denom;
+                *inverse += update;
+            }
+        }
+        stats.iterations += 1;
+        let step = -(*inverse * r);
+        // limit the step: 5 nm on positions, half the radius on the radii
+        let mut scale: f64 = 1.0;
+        for j in 0..N {
+            let limit = if radii.contains(&j) {
+                0.5 * x[j].abs().max(1e-3)
+            } else {
+                5.0
+            };
+            if step[j].abs() * scale > limit {
+                scale = limit / step[j].abs();
+            }
+        }
+        let norm = step.amax() * scale;
+        // converged: the correction from x is below the tolerance (or at the rounding of x),
+        // so x and its state are the solution to it (no residual evaluation after the last
+        // step)
+        let settled =
+            (0..N).all(|j| step[j].abs() <= tolerance.max(4.0 * f64::EPSILON * x[j].abs()));
+        if settled && scale == 1.0 {
+            return (r.amax() < 1e-6).then_some((x, state));
+        }
+        if norm > contraction * previous {
+            return None;
+        }
+        x += step * scale;
+        last = Some((step * scale, r));
+        previous = norm;
+    }
+    None
+}
+
 macro_rules! newton_solve {
     ($n:expr, $vec:ty, $mat:ty, $res:expr, $x0:expr, $radii:expr, $cfg:expr, $stats:expr) => {{
         let mut x: $vec = $x0;
@@ -281,24 +441,10 @@ macro_rules! newton_solve {
             $stats.iterations += 1;
             $stats.residual_evaluations += 1;
             let Some((r, _)) = $res(&x) else { break };
-            let mut jac = <$mat>::zeros();
-            let mut ok = true;
-            for j in 0..$n {
-                let h = 1e-6 * (1.0 + x[j].abs() * 1e-3);
-                let mut xp = x;
-                xp[j] += h;
-                $stats.residual_evaluations += 1;
-                match $res(&xp) {
-                    Some((rp, _)) => jac.set_column(j, &((rp - r) / h)),
-                    None => {
-                        ok = false;
-                        break;
-                    }
-                }
-            }
-            if !ok {
+            let Some(jac): Option<$mat> = $crate::equilibrium::fd_jacobian(&$res, &x, &r, $stats)
+            else {
                 break;
-            }
+            };
             let Some(step) = jac.lu().solve(&(-r)) else {
                 break;
             };
@@ -340,24 +486,109 @@ pub fn solve_static(
     cfg: &Newton,
     stats: &mut SolveStats,
 ) -> Option<ContactState> {
+    solve_static_with(plant, disc, base, x0, cfg, None, stats)
+}
+
+/// An inverse Jacobian of the quasi-static residual (scaled, see the module doc) kept between
+/// the solves along a base path, with the discrete modes it was taken in.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct KeptJacobian {
+    modes: (
+        std::mem::Discriminant<ParticleMode>,
+        std::mem::Discriminant<TipMode>,
+    ),
+    inverse: M5,
+}
+
+fn modes_of(
+    disc: &Discrete,
+) -> (
+    std::mem::Discriminant<ParticleMode>,
+    std::mem::Discriminant<TipMode>,
+) {
+    (
+        std::mem::discriminant(&disc.particle),
+        std::mem::discriminant(&disc.tip),
+    )
+}
+
+/// [`solve_static`] with an inverse Jacobian kept in `kept` between calls: when one from the
+/// same modes is kept, Broyden quasi-Newton iterations from it ([`quasi_newton`]) solve from
+/// the guess with about one residual per iteration instead of six; when it is stale (slow
+/// contraction) or missing, Newton decides as in [`solve_static`] and the Jacobian at its
+/// solution is kept. Along a base path the equilibrium moves little from one solve to the
+/// next, so most solves take two or three residuals. `None` when Newton finds no equilibrium
+/// from the guess (a fold).
+pub(crate) fn solve_static_kept(
+    plant: &Plant,
+    disc: &Discrete,
+    base: Vector2<f64>,
+    x0: [f64; 5],
+    cfg: &Newton,
+    kept: &mut Option<KeptJacobian>,
+    stats: &mut SolveStats,
+) -> Option<ContactState> {
+    solve_static_with(plant, disc, base, x0, cfg, Some(kept), stats)
+}
+
+fn solve_static_with(
+    plant: &Plant,
+    disc: &Discrete,
+    base: Vector2<f64>,
+    x0: [f64; 5],
+    cfg: &Newton,
+    kept: Option<&mut Option<KeptJacobian>>,
+    stats: &mut SolveStats,
+) -> Option<ContactState> {
     stats.solves += 1;
     let mut x = V5::from_iterator(x0.iter().map(|v| v / NM));
     let (mut a_t, mut a_s) = (x[3], x[4]);
     clamp_radii(plant, &mut a_t, &mut a_s);
     x[3] = a_t;
     x[4] = a_s;
+    let frozen = Frozen::new(disc);
     let res = |x: &V5| {
         let mut x = *x;
         let (mut a_t, mut a_s) = (x[3], x[4]);
         clamp_radii(plant, &mut a_t, &mut a_s);
         x[3] = a_t;
         x[4] = a_s;
-        residual5(plant, disc, base, &x)
+        residual5(plant, &frozen, base, &x)
     };
+    let modes = modes_of(disc);
+    let mut kept = kept;
+    if let Some(slot) = kept.as_deref_mut()
+        && let Some(k) = slot.filter(|k| k.modes == modes)
+    {
+        let mut inverse = k.inverse;
+        // 10³ below Newton's step tolerance: Newton's last step leaves an error far below its
+        // size, a superlinear iteration one comparable to it, and the derivative guards
+        // (θ reversing by 1e-13 rad, the particle by 1e-15 m) need the solution to rounding
+        if let Some((x, state)) = quasi_newton(
+            &res,
+            x,
+            &mut inverse,
+            &[3, 4],
+            cfg.tolerance_nm * 1e-3,
+            cfg.max_iterations,
+            CHORD_CONTRACTION,
+            stats,
+        ) {
+            *slot = Some(KeptJacobian { modes, inverse });
+            return (x[3] > plant.tip_radius_min / NM).then(|| with_angle(state));
+        }
+    }
     let result: Option<(V5, ContactState)> =
         newton_solve!(5, V5, M5, res, x, [3usize, 4], cfg, stats);
     let (x, state) = result?;
-    (x[3] > plant.tip_radius_min / NM).then_some(state)
+    if let Some(slot) = kept {
+        stats.residual_evaluations += 1;
+        *slot = res(&x)
+            .and_then(|(r, _)| fd_jacobian(&res, &x, &r, stats))
+            .and_then(|j| j.try_inverse())
+            .map(|inverse| KeptJacobian { modes, inverse });
+    }
+    (x[3] > plant.tip_radius_min / NM).then(|| with_angle(state))
 }
 
 /// Solves the particle and contact unknowns for a given tip position (m), for the dynamic
@@ -372,16 +603,17 @@ pub fn solve_particle(
 ) -> Option<ContactState> {
     stats.solves += 1;
     let x0 = V3::from_iterator(guess.iter().map(|v| v / NM));
+    let frozen = Frozen::new(disc);
     let res = |x: &V3| {
         let mut x = *x;
         let (mut a_t, mut a_s) = (x[1], x[2]);
         clamp_radii(plant, &mut a_t, &mut a_s);
         x[1] = a_t;
         x[2] = a_s;
-        residual3(plant, disc, tip, &x)
+        residual3(plant, &frozen, tip, &x)
     };
     let result: Option<(V3, ContactState)> =
         newton_solve!(3, V3, M3, res, x0, [1usize, 2], cfg, stats);
     let (x, state) = result?;
-    (x[1] > plant.tip_radius_min / NM).then_some(state)
+    (x[1] > plant.tip_radius_min / NM).then(|| with_angle(state))
 }

@@ -4,8 +4,9 @@
 //! Differential Equations II*, 2nd ed., Springer 1996, §IV.5 and §IV.8 (code RADAU5).
 //!
 //! Stages Yᵢ = y₀ + zᵢ at tᵢ = t₀ + cᵢ·h solve z = h·(A⊗I)·F(y₀ + z) by simplified Newton with
-//! the iteration matrix I − h·(A⊗J) (J the Jacobian ∂f/∂y at y₀, dense 12×12 LU: four states
-//! are too few for the complex eigen-decomposition of RADAU5 to pay); y₁ = y₀ + z₃. The
+//! the iteration matrix I − h·(A⊗J) (J the Jacobian ∂f/∂y at y₀), reduced exactly to a 6×6
+//! system in the velocity increments for the lever's second-order form (see [`step`]);
+//! y₁ = y₀ + z₃. The
 //! error estimate is err = (γ₀/h·I − J)⁻¹·(f(y₀) + (e₁z₁ + e₂z₂ + e₃z₃)/h), γ₀ = 1/u₁ the real
 //! eigenvalue of A, which filters the stiff components so that the step follows the slow
 //! dynamics only. Units are the caller's (here nm, nm/µs and µs).
@@ -16,8 +17,10 @@ use nalgebra::{SMatrix, SVector};
 pub(crate) type V4 = SVector<f64, 4>;
 /// A 4×4 matrix (the Jacobian ∂f/∂y).
 pub(crate) type M4 = SMatrix<f64, 4, 4>;
-type V12 = SVector<f64, 12>;
-type M12 = SMatrix<f64, 12, 12>;
+type V2 = SVector<f64, 2>;
+type M2 = SMatrix<f64, 2, 2>;
+type V6 = SVector<f64, 6>;
+type M6 = SMatrix<f64, 6, 6>;
 
 const SQ6: f64 = 2.449_489_742_783_178;
 
@@ -38,6 +41,11 @@ const A: [[f64; 3]; 3] = [
     ],
     [(16.0 - SQ6) / 36.0, (16.0 + SQ6) / 36.0, 1.0 / 9.0],
 ];
+
+/// A², for the reduced Newton system of a second-order problem.
+fn a_squared() -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| A[i][k] * A[k][j]).sum()))
+}
 
 /// Error-estimate weights eᵢ (RADAU5's DD1..DD3).
 const E: [f64; 3] = [
@@ -110,6 +118,12 @@ where
 /// `jac`, Newton starting from z = 0. `None` when the Newton
 /// iteration diverges or the right-hand side is undefined at a stage (the caller refreshes
 /// the Jacobian or shrinks the step).
+///
+/// The system must be of second order, y = (x, v) with x′ = v (the first two components of f
+/// are the last two of y), so the Jacobian is [[0, I], [J_x, J_v]]. The Newton system
+/// (I − h·A⊗J)·Δz = g then reduces exactly to one for the velocity increments,
+/// [I − h·A⊗J_v − h²·A²⊗J_x]·Δv = g_v + h·(A⊗J_x)·g_x, with Δx = g_x + h·(A⊗I)·Δv: a 6×6
+/// factorisation per step instead of 12×12.
 pub(crate) fn step<F>(
     rhs: &F,
     t: f64,
@@ -122,34 +136,48 @@ pub(crate) fn step<F>(
 where
     F: Fn(f64, &V4) -> Option<V4>,
 {
-    let mut m = M12::identity();
-    for (i, row) in A.iter().enumerate() {
-        for (j, a) in row.iter().enumerate() {
-            let mut view = m.fixed_view_mut::<4, 4>(4 * i, 4 * j);
-            view += jac * (-h * a);
+    let jx: M2 = jac.fixed_view::<2, 2>(2, 0).into();
+    let jv: M2 = jac.fixed_view::<2, 2>(2, 2).into();
+    let a2 = a_squared();
+    let mut m = M6::identity();
+    for i in 0..3 {
+        for j in 0..3 {
+            let mut view = m.fixed_view_mut::<2, 2>(2 * i, 2 * j);
+            view -= jv * (h * A[i][j]) + jx * (h * h * a2[i][j]);
         }
     }
     let lu = m.lu();
-    let mut z = V12::zeros();
+    let mut z = [V4::zeros(); 3];
     let mut previous = f64::INFINITY;
     let mut converged = false;
     for _ in 0..10 {
         let mut f = [V4::zeros(); 3];
         for (i, fi) in f.iter_mut().enumerate() {
-            let yi = y + z.fixed_rows::<4>(4 * i);
-            *fi = rhs(t + C[i] * h, &yi)?;
+            *fi = rhs(t + C[i] * h, &(y + z[i]))?;
         }
-        let mut g = V12::zeros();
-        for (i, row) in A.iter().enumerate() {
-            let hf = (f[0] * row[0] + f[1] * row[1] + f[2] * row[2]) * h;
-            g.fixed_rows_mut::<4>(4 * i)
-                .copy_from(&(hf - z.fixed_rows::<4>(4 * i)));
+        // residual g = h·(A⊗I)·F − z, split into positions and velocities
+        let g: [V4; 3] =
+            std::array::from_fn(|i| (f[0] * A[i][0] + f[1] * A[i][1] + f[2] * A[i][2]) * h - z[i]);
+        let mut b = V6::zeros();
+        for i in 0..3 {
+            let mut bi = V2::new(g[i][2], g[i][3]);
+            for (j, gj) in g.iter().enumerate() {
+                bi += jx * V2::new(gj[0], gj[1]) * (h * A[i][j]);
+            }
+            b.fixed_rows_mut::<2>(2 * i).copy_from(&bi);
         }
-        let dz = lu.solve(&g)?;
-        z += dz;
-        let size = (0..3)
-            .map(|i| norm(&dz.fixed_rows::<4>(4 * i).into(), y, tol))
-            .fold(0.0, f64::max);
+        let dv = lu.solve(&b)?;
+        let mut size: f64 = 0.0;
+        for i in 0..3 {
+            let mut dx = V2::new(g[i][0], g[i][1]);
+            for j in 0..3 {
+                dx += dv.fixed_rows::<2>(2 * j) * (h * A[i][j]);
+            }
+            let dvi = dv.fixed_rows::<2>(2 * i);
+            let dzi = V4::new(dx[0], dx[1], dvi[0], dvi[1]);
+            z[i] += dzi;
+            size = size.max(norm(&dzi, y, tol));
+        }
         if size > 2.0 * previous && previous.is_finite() {
             return None;
         }
@@ -162,7 +190,7 @@ where
     if !converged {
         return None;
     }
-    let zs: [V4; 3] = std::array::from_fn(|i| z.fixed_rows::<4>(4 * i).into());
+    let zs = z;
     let filter = (M4::identity() * (u1() / h) - jac).lu();
     let source = f0 + (zs[0] * E[0] + zs[1] * E[1] + zs[2] * E[2]) / h;
     let estimate = filter.solve(&source)?;
@@ -197,11 +225,12 @@ mod tests {
     use super::*;
 
     /// Order-5 accuracy on the harmonic oscillator x'' = −x over one period, and L-stable
-    /// damping of a stiff component: y' = −10⁶(y − cos t) follows the slow solution with a
-    /// step 10⁴ times the stiff time scale.
+    /// damping of stiff components: the critically damped x'' = −2·10⁶·x' − 10¹²·(x − cos t)
+    /// (a double eigenvalue −10⁶) follows its slow solution with a step 10⁴ times the stiff
+    /// time scale.
     #[test]
     fn oscillator_accuracy_and_stiff_damping() {
-        let rhs = |_t: f64, y: &V4| Some(V4::new(y[1], -y[0], 0.0, 0.0));
+        let rhs = |_t: f64, y: &V4| Some(V4::new(y[2], y[3], -y[0], 0.0));
         let tight = Tolerance {
             rtol: 1e-12,
             atol: 1e-12,
@@ -224,9 +253,16 @@ mod tests {
             t += h;
         }
         // global error of an order-5 method: ~ (h)^5 · T
-        assert!((y[0] - 1.0).abs() < 1e-5 && y[1].abs() < 1e-5, "{y:?}");
+        assert!((y[0] - 1.0).abs() < 1e-5 && y[2].abs() < 1e-5, "{y:?}");
 
-        let stiff = |t: f64, y: &V4| Some(V4::new(-1e6 * (y[0] - t.cos()), 0.0, 0.0, 0.0));
+        let stiff = |t: f64, y: &V4| {
+            Some(V4::new(
+                y[2],
+                y[3],
+                -2e6 * y[2] - 1e12 * (y[0] - t.cos()),
+                0.0,
+            ))
+        };
         let mut y = V4::new(5.0, 0.0, 0.0, 0.0);
         let (mut t, h) = (0.0, 0.01);
         for _ in 0..100 {
@@ -236,8 +272,8 @@ mod tests {
             y += s.z[2];
             t += h;
         }
-        // slow manifold y = cos t + sin t/10⁶ + O(10⁻¹²)
-        assert!((y[0] - (t.cos() + t.sin() * 1e-6)).abs() < 1e-9, "{}", y[0]);
+        // slow manifold x = Re(k·e^{it}/(k − 1 + i·c)) = cos t + (c/k)·sin t + O(10⁻¹¹)
+        assert!((y[0] - (t.cos() + t.sin() * 2e-6)).abs() < 1e-9, "{}", y[0]);
     }
 
     /// The collocation polynomial interpolates the stages exactly.

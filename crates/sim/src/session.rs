@@ -18,7 +18,8 @@
 use crate::SimError;
 use crate::dynamic::{self, BasePath, DynamicEnd};
 use crate::equilibrium::{
-    ContactState, Discrete, Newton, ParticleMode, SolveStats, TipMode, guess_from, solve_static,
+    ContactState, Discrete, KeptJacobian, Newton, ParticleMode, SolveStats, TipMode, guess_from,
+    solve_static_kept,
 };
 use crate::plant::Plant;
 use crate::spatial::{self, SpatialDiscrete, SpatialGuards, SpatialState, SpinMode, SubstrateMode};
@@ -90,6 +91,8 @@ pub struct ContactSession {
     frame_compliance: Matrix3<f64>,
     /// Particle yaw ψ while the tip is free, rad.
     yaw: f64,
+    /// The inverse Jacobian kept between the planar quasi-static solves.
+    kept: Option<KeptJacobian>,
 }
 
 /// The contact forces of the current state, for traces. SI units.
@@ -194,6 +197,7 @@ impl ContactSession {
             model: sim.model,
             frame_compliance: Matrix3::zeros(),
             yaw: 0.0,
+            kept: None,
         };
         session.set_frame(dir, p);
         Ok(session)
@@ -577,8 +581,7 @@ impl ContactSession {
                     let a_s = self.plant.substrate_pair.zero_load_radius().max(1e-9);
                     let guess = [bt.x, bt.y, self.particle.x, a_t, a_s];
                     self.contact_time.get_or_insert(tt);
-                    match solve_static(&self.plant, &disc, bt, guess, &self.newton, &mut self.stats)
-                    {
+                    match self.solve_planar(&disc, bt, guess) {
                         Some(state) => {
                             self.event(EventKind::Contact, tt, bt, Some(&state));
                             self.phase = Phase::Contact { disc, state };
@@ -645,14 +648,7 @@ impl ContactSession {
         t1: f64,
     ) -> bool {
         let solve = |run: &mut Self, d: &Discrete, b: Vector2<f64>, from: &ContactState| {
-            solve_static(
-                &run.plant,
-                d,
-                b,
-                guess_from(from),
-                &run.newton,
-                &mut run.stats,
-            )
+            run.solve_planar(d, b, guess_from(from))
         };
         let jump = |a: &ContactState, b: &ContactState, db: f64| {
             (b.particle.x - a.particle.x).abs() > 20.0 * db + 2e-9
@@ -748,6 +744,25 @@ impl ContactSession {
         }
     }
 
+    /// The planar quasi-static equilibrium at the base `b` (push plane, m) from the guess (SI),
+    /// with the session's kept Jacobian (`equilibrium::solve_static_kept`).
+    fn solve_planar(
+        &mut self,
+        disc: &Discrete,
+        b: Vector2<f64>,
+        guess: [f64; 5],
+    ) -> Option<ContactState> {
+        solve_static_kept(
+            &self.plant,
+            disc,
+            b,
+            guess,
+            &self.newton,
+            &mut self.kept,
+            &mut self.stats,
+        )
+    }
+
     /// Applies the switch found between `state` (last valid, at `b`) and `probe` (just past).
     #[allow(clippy::too_many_arguments)]
     fn apply_switch(
@@ -830,14 +845,7 @@ impl ContactSession {
             self.event(EventKind::TipStick, t, b, Some(&state));
         }
         // re-solve at the switch point in the new mode
-        match solve_static(
-            &self.plant,
-            &disc,
-            b,
-            guess_from(&state),
-            &self.newton,
-            &mut self.stats,
-        ) {
+        match self.solve_planar(&disc, b, guess_from(&state)) {
             Some(s) => self.phase = Phase::Contact { disc, state: s },
             None => {
                 if matches!(disc.particle, ParticleMode::Slide { .. }) {
@@ -898,15 +906,7 @@ impl ContactSession {
                         anchor: out.state.particle.x,
                     };
                 }
-                let guess = guess_from(&out.state);
-                match solve_static(
-                    &self.plant,
-                    &disc,
-                    b_end,
-                    guess,
-                    &self.newton,
-                    &mut self.stats,
-                ) {
+                match self.solve_planar(&disc, b_end, guess_from(&out.state)) {
                     Some(s) => {
                         // the stuck particle now carries the lever force: record it
                         if out.end == DynamicEnd::Restick {

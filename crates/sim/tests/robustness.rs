@@ -109,13 +109,20 @@ fn start_outside_the_stage_range_is_an_error() {
 
 /// Work snapshot (MODEL.md §7.3 item 4): the default push's solver statistics, so a change
 /// that doubles the work shows up in review. Recorded 2026-12-12: 4 624 equilibrium solves,
-/// 14 909 Newton iterations, 204 events, no dynamic phase (BENCHMARKS.md).
+/// 14 909 Newton iterations, 94 078 residual evaluations, 204 events, no dynamic phase
+/// (BENCHMARKS.md). 2026-12-17, with the Jacobian kept between solves (Broyden quasi-Newton
+/// iterations of one residual each, converged to rounding): 4 624 solves, 28 217 iterations,
+/// 41 455 residuals.
 #[test]
 fn default_push_work_snapshot() {
     let r = run(&[]);
     let st = r.stats;
     assert!((3_000..=7_000).contains(&st.equilibrium_solves), "{st:?}");
-    assert!(st.newton_iterations <= 4 * st.equilibrium_solves, "{st:?}");
+    assert!(st.newton_iterations <= 8 * st.equilibrium_solves, "{st:?}");
+    assert!(
+        st.residual_evaluations <= 12 * st.equilibrium_solves,
+        "{st:?}"
+    );
     assert!((150..=260).contains(&st.events), "{st:?}");
     assert_eq!(st.dynamic_phases, 0, "{st:?}");
     let ideal = run(&["stage.resolution=0", "stage.hysteresis_ratio=0"]).stats;
