@@ -2,7 +2,7 @@
 //! and the allowed range with its unit.
 
 use crate::{Scenario, ScenarioError};
-use nanopush_physics::params::{BreakLength, FilmModel};
+use nanopush_physics::params::{BreakLength, FilmModel, PushModel};
 
 fn out_of_range(key: &str, value: f64, allowed: String) -> ScenarioError {
     ScenarioError::OutOfRange {
@@ -306,6 +306,15 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
         sim.lateral_offset.abs(),
         "m",
     );
+    if sim.model == PushModel::Planar {
+        r.check(
+            key!(simulation.lateral_offset),
+            sim.lateral_offset,
+            sim.lateral_offset == 0.0,
+            "0 m with simulation.model = \"planar\" (it pushes through the particle centre); \
+             for an off-centre push use simulation.model = \"spatial\"",
+        );
+    }
     r.check(
         key!(simulation.tolerance),
         sim.tolerance,

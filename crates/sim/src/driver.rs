@@ -122,7 +122,8 @@ fn force_sensitivity_at(setup: &Setup, z_b: f64, k_lever: f64) -> f64 {
 /// `push.speed` from the start point A (clearance `simulation.clearance` before first touch)
 /// for `simulation.distance` beyond the first touch, at constant height or constant force.
 /// In the spatial model the push line is offset by `simulation.lateral_offset` (m) along +x
-/// from the particle centre.
+/// from the particle centre; the planar model pushes through the centre (scenario validation
+/// refuses a non-zero offset with it, naming the spatial model).
 pub fn simulate(setup: &Setup) -> Result<SimResult, SimError> {
     let plant = Plant::new(setup).ok_or(SimError::SingularCompliance)?;
     let st = &setup.stage;

@@ -199,3 +199,34 @@ fn unsupported_spatial_options_are_errors() {
         assert!(err.contains(key) && err.contains("allowed"), "{err}");
     }
 }
+
+/// The planar model pushes through the particle centre, so it refuses a non-zero
+/// `simulation.lateral_offset` instead of dropping it: the error names the key, the value and
+/// the spatial model; zero is accepted, and the spatial model accepts the offset.
+#[test]
+fn planar_model_refuses_a_lateral_offset() {
+    let build = |sets: &[&str]| {
+        sets.iter()
+            .try_fold(ScenarioBuilder::new(), |b, s| b.set(s))
+            .and_then(ScenarioBuilder::build)
+    };
+    let err = build(&["simulation.model=planar", "simulation.lateral_offset=50e-9"])
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    for needle in [
+        "simulation.lateral_offset",
+        "5e-8",
+        "simulation.model = \"spatial\"",
+    ] {
+        assert!(err.contains(needle), "{needle:?} missing from {err:?}");
+    }
+    assert!(build(&["simulation.model=planar", "simulation.lateral_offset=0"]).is_ok());
+    assert!(
+        build(&[
+            "simulation.model=spatial",
+            "simulation.lateral_offset=50e-9"
+        ])
+        .is_ok()
+    );
+}
