@@ -682,7 +682,7 @@ impl ContactSession {
             fired => {
                 // Locate the earliest switch on the path by bisection on σ ∈ [0, 1].
                 let mut warm = s0;
-                let mut test = |run: &mut Self, sigma: f64| -> (bool, Option<ContactState>) {
+                let test = |run: &mut Self, sigma: f64| -> (bool, Option<ContactState>) {
                     let b = path(sigma);
                     match solve(run, &disc, b, &warm)
                         .filter(|s| !jump(&warm, s, db * sigma + 1e-12))
@@ -713,23 +713,9 @@ impl ContactSession {
                         }
                     }
                 };
-                let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-                let mut last_ok = s0;
-                let tol = (self.event_tolerance / db.max(1e-30)).max(1e-15);
-                while hi - lo > tol {
-                    let mid = 0.5 * (lo + hi);
-                    match test(self, mid) {
-                        (false, Some(s)) => {
-                            lo = mid;
-                            last_ok = s;
-                        }
-                        _ => hi = mid,
-                    }
-                }
-                let sigma = lo;
+                let (sigma, last_ok, probe) = locate(self, s0, db, test);
                 let b_sw = path(sigma);
                 let t_sw = t0 + (t1 - t0) * sigma;
-                let probe = test(self, hi).1;
                 self.apply_switch(
                     disc,
                     last_ok,
@@ -1033,10 +1019,7 @@ impl ContactSession {
         // Locate the earliest switch on the path by bisection on σ.
         let path = |sigma: f64| b0 + (b1 - b0) * sigma;
         let mut warm = s0;
-        let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-        let mut last_ok = s0;
-        let tol = (self.event_tolerance / db.max(1e-30)).max(1e-15);
-        let mut test = |run: &mut Self, sigma: f64| -> (bool, Option<SpatialState>) {
+        let test = |run: &mut Self, sigma: f64| -> (bool, Option<SpatialState>) {
             match solve(run, path(sigma), &warm, db * sigma + 1e-12) {
                 None => (true, None),
                 Some(s) => {
@@ -1049,17 +1032,7 @@ impl ContactSession {
                 }
             }
         };
-        while hi - lo > tol {
-            let mid = 0.5 * (lo + hi);
-            match test(self, mid) {
-                (false, Some(s)) => {
-                    lo = mid;
-                    last_ok = s;
-                }
-                _ => hi = mid,
-            }
-        }
-        let probe = test(self, hi).1;
+        let (lo, last_ok, probe) = locate(self, s0, db, test);
         let b = path(lo);
         let t = t0 + (t1 - t0) * lo;
         self.apply_spatial_switch(disc, &s0, last_ok, probe, b, t);
@@ -1153,6 +1126,34 @@ impl ContactSession {
         self.yaw = state.yaw;
         self.phase = Phase::Free { after_loss: true };
     }
+}
+
+/// Locates the earliest switch on a base path σ ∈ [0, 1] of length `db` (m) by bisection to
+/// the session's event tolerance: `test(run, σ)` solves at σ and returns whether a guard fired
+/// there (or no equilibrium exists) and the solved state. Returns σ_lo (the last point without
+/// a switch), the state there (`s0` if none was found beyond σ = 0) and the probe state at
+/// σ_hi, just past the switch.
+fn locate<S: Copy>(
+    run: &mut ContactSession,
+    s0: S,
+    db: f64,
+    mut test: impl FnMut(&mut ContactSession, f64) -> (bool, Option<S>),
+) -> (f64, S, Option<S>) {
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    let mut last_ok = s0;
+    let tol = (run.event_tolerance / db.max(1e-30)).max(1e-15);
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        match test(run, mid) {
+            (false, Some(s)) => {
+                lo = mid;
+                last_ok = s;
+            }
+            _ => hi = mid,
+        }
+    }
+    let probe = test(run, hi).1;
+    (lo, last_ok, probe)
 }
 
 /// Smallest σ in [0, 1] with `pred(σ)` true, for a predicate false at 0 and true at 1.
