@@ -167,6 +167,9 @@ fn solve_particle_chord(
     solve_particle(plant, disc, tip, guess, cfg, stats)
 }
 
+/// Most accepted steps between fresh particle linearisations in a dynamic phase.
+const REFRESH_EVERY: u32 = 4;
+
 /// Why a dynamic phase ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DynamicEnd {
@@ -336,6 +339,16 @@ impl Lever<'_> {
         Some((now, chord?))
     }
 
+    /// Particle velocity S₀·ċ_t (m/s) and the contact at a scaled lever state, with the
+    /// kept linearisation (taken at an earlier tip position); `None` without contact or
+    /// without a kept linearisation.
+    fn particle_velocity_kept(&self, y: &V4) -> Option<(f64, ContactState)> {
+        let (tip, vel) = unscale(y);
+        let now = self.contact(tip)?;
+        let chord = self.shared.borrow().chord?;
+        Some((chord.sensitivity.row(0).dot(&vel.transpose()), now))
+    }
+
     /// Particle velocity ẏ_p = S₀·ċ_t (m/s; S₀ the particle row of the sensitivity at the
     /// tip, implicit-function theorem on the particle residual) and the contact at a scaled
     /// lever state; `None` without contact.
@@ -351,7 +364,11 @@ impl Lever<'_> {
     /// equilibrium, ∂c̈_t/∂c_t = −(K_lab + G)/m_t and ∂c̈_t/∂ċ_t = −c/m_t, in nm, nm/µs, µs.
     fn jacobian(&self, y: &V4) -> Option<M4> {
         let (tip, _) = unscale(y);
-        let (_, chord) = self.linearised(tip)?;
+        let kept = self.shared.borrow().chord;
+        let chord = match kept {
+            Some(k) => k,
+            None => self.linearised(tip)?.1,
+        };
         let p = self.plant;
         let stiffness = (p.stiffness + chord.force_gradient / NM) * (-US * US / p.tip_mass);
         let damping = -p.damping / p.tip_mass * US;
@@ -493,6 +510,8 @@ pub fn integrate(
     let mut moving = false;
     let mut last = *start;
     let mut v_last = 0.0;
+    let mut v_peak: f64 = 0.0;
+    let mut since_fresh = 0;
     let end = loop {
         let Some(f0) = rhs(t, &y) else {
             break DynamicEnd::Lost;
@@ -518,9 +537,22 @@ pub fn integrate(
             break DynamicEnd::Lost;
         };
         let y1 = y + s.z[2];
-        let Some((v, now)) = lever.particle_velocity(&y1) else {
+        // The particle velocity from the kept linearisation, while it is well away from zero
+        // (above a quarter of its peak in this phase) and the linearisation is at most
+        // `REFRESH_EVERY` steps old; otherwise (near the re-stick) from a fresh one, which
+        // also refreshes the lever Jacobian of the next step.
+        let kept = (since_fresh < REFRESH_EVERY)
+            .then(|| lever.particle_velocity_kept(&y1))
+            .flatten()
+            .filter(|(v, _)| *v > 0.25 * v_peak);
+        let Some((v, now)) = kept.or_else(|| {
+            since_fresh = 0;
+            lever.particle_velocity(&y1)
+        }) else {
             break DynamicEnd::Lost;
         };
+        since_fresh += 1;
+        v_peak = v_peak.max(v);
         steps += 1;
         if v <= 0.0 && moving {
             let (t_r, y_r, state) = locate_restick(&lever, t, &y, h, &s.z, v_last, (v, now));
