@@ -21,7 +21,7 @@
 //! mean something.
 
 use crate::equilibrium::{
-    ContactState, Discrete, Frozen, Newton, SolveStats, clamp_radii, quasi_newton, residual3,
+    ContactState, Discrete, Frozen, Newton, SolveStats, clamped_radii, quasi_newton, residual3,
     solve_particle, with_angle,
 };
 use crate::plant::Plant;
@@ -101,14 +101,7 @@ fn particle_residual<'a>(
     disc: &Discrete,
 ) -> impl Fn(Vector2<f64>, &V3) -> Option<(V3, ContactState)> + 'a {
     let frozen = Frozen::new(disc);
-    move |tip: Vector2<f64>, x: &V3| {
-        let mut x = *x;
-        let (mut a_t, mut a_s) = (x[1], x[2]);
-        clamp_radii(plant, &mut a_t, &mut a_s);
-        x[1] = a_t;
-        x[2] = a_s;
-        residual3(plant, &frozen, tip, &x)
-    }
+    move |tip: Vector2<f64>, x: &V3| residual3(plant, &frozen, tip, &clamped_radii(plant, x, 1))
 }
 
 /// The scaled particle unknowns [y_p, a_t, a_s] (nm) of a contact state.
@@ -149,8 +142,7 @@ fn solve_particle_chord(
             x0,
             &mut chord.inverse,
             &[1, 2],
-            cfg.tolerance_nm,
-            cfg.max_iterations,
+            cfg,
             contraction,
             stats,
         ) {

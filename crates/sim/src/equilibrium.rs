@@ -320,8 +320,23 @@ pub(crate) fn residual3(
     r.iter().all(|v| v.is_finite()).then_some((r, state))
 }
 
+/// The scaled unknowns `x` with the two contact radii at `first`, `first + 1` (a_t, a_s)
+/// raised to their lower bounds ([`clamp_radii`]).
+pub(crate) fn clamped_radii<const N: usize>(
+    plant: &Plant,
+    x: &SVector<f64, N>,
+    first: usize,
+) -> SVector<f64, N> {
+    let mut x = *x;
+    let (mut a_t, mut a_s) = (x[first], x[first + 1]);
+    clamp_radii(plant, &mut a_t, &mut a_s);
+    x[first] = a_t;
+    x[first + 1] = a_s;
+    x
+}
+
 /// Lower bounds of the scaled unknowns (radii must stay on the stable branch / positive).
-pub(crate) fn clamp_radii(plant: &Plant, a_t: &mut f64, a_s: &mut f64) {
+fn clamp_radii(plant: &Plant, a_t: &mut f64, a_s: &mut f64) {
     let a_t_min = (plant.tip_radius_min / NM) * (1.0 + 1e-9) + 1e-12;
     if *a_t < a_t_min {
         *a_t = a_t_min;
@@ -363,7 +378,7 @@ pub(crate) const CHORD_CONTRACTION: f64 = 0.3;
 /// H ← H + (s − H·y)·sᵀH/(sᵀH·y) with s the step and y the change of the residual (Dennis &
 /// Schnabel, *Numerical Methods for Unconstrained Optimization*, §8.1), with the step
 /// limits and result of `equilibrium`'s Newton; converged when every component of the
-/// correction is below `tolerance` (scaled units) or the rounding of that unknown, and the
+/// correction is below `cfg.tolerance_nm` (scaled units) or the rounding of that unknown, and the
 /// residual below 1e-6. `None` when a step contracts by less than `contraction` (the kept
 /// Jacobian is too stale) or the iteration fails.
 ///
@@ -377,8 +392,7 @@ pub(crate) fn quasi_newton<const N: usize, S, F>(
     x0: SVector<f64, N>,
     inverse: &mut SMatrix<f64, N, N>,
     radii: &[usize],
-    tolerance: f64,
-    max_iterations: usize,
+    cfg: &Newton,
     contraction: f64,
     stats: &mut SolveStats,
 ) -> Option<(SVector<f64, N>, S)>
@@ -388,7 +402,8 @@ where
     let mut x = x0;
     let mut previous = f64::INFINITY;
     let mut last: Option<(SVector<f64, N>, SVector<f64, N>)> = None;
-    for _ in 0..max_iterations {
+    let tolerance = cfg.tolerance_nm;
+    for _ in 0..cfg.max_iterations {
         stats.residual_evaluations += 1;
         let (r, state) = res(&x)?;
         if let Some((s, r_prev)) = last {
@@ -541,20 +556,9 @@ fn solve_static_with(
     stats: &mut SolveStats,
 ) -> Option<ContactState> {
     stats.solves += 1;
-    let mut x = V5::from_iterator(x0.iter().map(|v| v / NM));
-    let (mut a_t, mut a_s) = (x[3], x[4]);
-    clamp_radii(plant, &mut a_t, &mut a_s);
-    x[3] = a_t;
-    x[4] = a_s;
+    let x = clamped_radii(plant, &V5::from_iterator(x0.iter().map(|v| v / NM)), 3);
     let frozen = Frozen::new(disc);
-    let res = |x: &V5| {
-        let mut x = *x;
-        let (mut a_t, mut a_s) = (x[3], x[4]);
-        clamp_radii(plant, &mut a_t, &mut a_s);
-        x[3] = a_t;
-        x[4] = a_s;
-        residual5(plant, &frozen, base, &x)
-    };
+    let res = |x: &V5| residual5(plant, &frozen, base, &clamped_radii(plant, x, 3));
     let modes = modes_of(disc);
     let mut kept = kept;
     if let Some(slot) = kept.as_deref_mut()
@@ -569,8 +573,10 @@ fn solve_static_with(
             x,
             &mut inverse,
             &[3, 4],
-            cfg.tolerance_nm * 1e-3,
-            cfg.max_iterations,
+            &Newton {
+                tolerance_nm: cfg.tolerance_nm * 1e-3,
+                ..*cfg
+            },
             CHORD_CONTRACTION,
             stats,
         ) {
@@ -604,14 +610,7 @@ pub fn solve_particle(
     stats.solves += 1;
     let x0 = V3::from_iterator(guess.iter().map(|v| v / NM));
     let frozen = Frozen::new(disc);
-    let res = |x: &V3| {
-        let mut x = *x;
-        let (mut a_t, mut a_s) = (x[1], x[2]);
-        clamp_radii(plant, &mut a_t, &mut a_s);
-        x[1] = a_t;
-        x[2] = a_s;
-        residual3(plant, &frozen, tip, &x)
-    };
+    let res = |x: &V3| residual3(plant, &frozen, tip, &clamped_radii(plant, x, 1));
     let result: Option<(V3, ContactState)> =
         newton_solve!(3, V3, M3, res, x0, [1usize, 2], cfg, stats);
     let (x, state) = result?;

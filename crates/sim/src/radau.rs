@@ -168,10 +168,10 @@ where
         }
         let dv = lu.solve(&b)?;
         let mut size: f64 = 0.0;
-        for i in 0..3 {
+        for (i, row) in A.iter().enumerate() {
             let mut dx = V2::new(g[i][0], g[i][1]);
-            for j in 0..3 {
-                dx += dv.fixed_rows::<2>(2 * j) * (h * A[i][j]);
+            for (j, a) in row.iter().enumerate() {
+                dx += dv.fixed_rows::<2>(2 * j) * (h * a);
             }
             let dvi = dv.fixed_rows::<2>(2 * i);
             let dzi = V4::new(dx[0], dx[1], dvi[0], dvi[1]);

@@ -35,7 +35,7 @@
 //!   point: ψ = ψ_a + (α − α_a). The spin stops when α reverses (Ω_v crosses 0).
 //! - A frictionless tip (μ_t′ = 0) has f_τ = f_h = 0: no torque, no spin.
 
-use crate::equilibrium::{Newton, SolveStats, TipMode, clamp_radii, newton_solve};
+use crate::equilibrium::{Newton, SolveStats, TipMode, clamped_radii, newton_solve};
 use crate::plant::Plant;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 use nanopush_physics::contact::mindlin_tangential_stiffness;
@@ -308,19 +308,8 @@ pub fn solve(
     stats: &mut SolveStats,
 ) -> Option<SpatialState> {
     stats.solves += 1;
-    let mut x = V7::from_iterator(x0.iter().map(|v| v / NM));
-    let (mut a_t, mut a_s) = (x[5], x[6]);
-    clamp_radii(plant, &mut a_t, &mut a_s);
-    x[5] = a_t;
-    x[6] = a_s;
-    let res = |x: &V7| {
-        let mut x = *x;
-        let (mut a_t, mut a_s) = (x[5], x[6]);
-        clamp_radii(plant, &mut a_t, &mut a_s);
-        x[5] = a_t;
-        x[6] = a_s;
-        residual7(plant, disc, base, compliance, &x)
-    };
+    let x = clamped_radii(plant, &V7::from_iterator(x0.iter().map(|v| v / NM)), 5);
+    let res = |x: &V7| residual7(plant, disc, base, compliance, &clamped_radii(plant, x, 5));
     let result: Option<(V7, SpatialState)> =
         newton_solve!(7, V7, M7, res, x, [5usize, 6], cfg, stats);
     let (x, state) = result?;
