@@ -35,11 +35,20 @@
 //!   form; they agree for T_fb ≪ τ_A).
 //! - **Pixel value**: mean of z_apex − d_sp over the second half of the dwell, plus white
 //!   noise σ_h (`imaging.height_noise`) and a per-line, per-direction offset σ_line.
-//! - **Lines run in parallel.** Each line starts with the loop settled (d = d_sp, A_f = A_sp,
-//!   at rest) where the previous line's retrace ended (the first line: on its first pixel).
-//!   This is exact when the loop had settled at the line end, the usual case on a background
-//!   border; noise comes from one Pcg64 stream per line (seeded by `seed` and the line
-//!   index), so the result does not depend on the thread count.
+//! - **Lines run in parallel.** The z state is carried from line to line (the retrace's
+//!   end is the next trace's start). Groups of lines are first scanned in parallel, each
+//!   starting with the loop settled (d = d_sp, A_f = A_sp, at rest) where the previous line's
+//!   retrace ended (the first line: on its first pixel). Then, in row order, every line whose
+//!   predecessor did not end in that state (to the quiescence tolerances below: a trailing
+//!   particle tail, a stuck tip) is scanned again from the state the predecessor really left,
+//!   dwell by dwell, until its state after a dwell agrees with the parallel guess's to the
+//!   same tolerances; the rest of the line is the guess's (same commands, surface and noise
+//!   from there on). The image is that of the serial raster to ≲ 10⁻¹² m (tested); noise
+//!   comes from one Pcg64 stream per line (seeded by `seed` and the line index), so the
+//!   result does not depend on the thread count.
+//! - **Lockstep lanes.** One thread steps the active dwells of four neighbouring lines tick
+//!   by tick together; every lane does exactly the arithmetic of a dwell stepped alone, so
+//!   the interleaving only overlaps their dependency chains.
 //! - **Quiescent pixels** (the loop at equilibrium, |z − I − d_sp| < 10⁻¹³ m, A_f at the
 //!   setpoint to 10⁻⁹·A₀, at rest, on the same surface height as the last tick) are not
 //!   stepped: the state is a fixed point to that tolerance.
@@ -150,6 +159,8 @@ pub enum ScanError {
 pub struct AmplitudeLookup {
     /// Grid step, m.
     step: f64,
+    /// 1/step, 1/m.
+    per_step: f64,
     /// (A, F_peak) on approach at d = i·step, m and N.
     approach: Vec<(f64, f64)>,
     /// (A, F_peak) on retract at d = i·step (index 0: the turnaround point), m and N.
@@ -209,6 +220,7 @@ impl AmplitudeLookup {
         }
         Ok(Self {
             step,
+            per_step: 1.0 / step,
             approach,
             retract,
             free_amplitude: curve.free_amplitude,
@@ -236,13 +248,14 @@ impl AmplitudeLookup {
 
     /// (A, F_peak) at rest separation d (m) on a branch: linear between grid points; below
     /// 0 the value at 0, beyond the grid the farthest point's.
+    #[inline]
     pub fn eval(&self, branch: Branch, d: f64) -> (f64, f64) {
         let table = match branch {
             Branch::Approach => &self.approach,
             Branch::Retract => &self.retract,
         };
         let n = table.len() - 1;
-        let s = (d / self.step).max(0.0);
+        let s = (d * self.per_step).max(0.0);
         if s >= n as f64 {
             return table[n];
         }
@@ -329,6 +342,12 @@ pub struct ScanStats {
     pub fine_grid: [usize; 2],
     /// Oversampling factor used ([`oversampling`]).
     pub oversampling: usize,
+    /// Lines scanned again from the state their predecessor left, because that line did not
+    /// end settled (see the module documentation, "Lines run in parallel").
+    pub rescanned_lines: u64,
+    /// Dwells scanned again in those lines before their state agreed with the parallel
+    /// guess (the rest of each such line is the guess's).
+    pub rescanned_dwells: u64,
 }
 
 /// A simulated image pair with its ground truth.
@@ -397,7 +416,12 @@ impl Dilated {
 /// The z loop's constants.
 struct Loop<'a> {
     lookup: &'a AmplitudeLookup,
-    plant: StageAxisModel,
+    plant: PlantStep,
+    /// The stage axis model the plant step comes from.
+    stage: StageAxisModel,
+    /// Reference arithmetic (the serial raster of the tests): one dwell at a time, the plant
+    /// stepped by [`StageAxisModel::plant_step`].
+    reference: bool,
     /// 1 − exp(−T_fb/τ_A).
     lag: f64,
     /// κ_img·T_fb, dimensionless.
@@ -408,6 +432,38 @@ struct Loop<'a> {
     /// μ_s′ and F_ad,s for the push ratio.
     mu: f64,
     adhesion: f64,
+}
+
+/// The z plant's exact zero-order-hold step (x, ẋ) ← Φ·(x, ẋ) + Γ·u over one feedback
+/// period (MODEL.md §4.1), as plain numbers the tick loop can inline. The step of
+/// [`StageAxisModel::plant_step`] is linear, so its matrix is its response to the three unit
+/// inputs: Φ's columns to (1, 0; 0) and (0, 1; 0), Γ to (0, 0; 1).
+#[derive(Debug, Clone, Copy)]
+struct PlantStep {
+    phi: [[f64; 2]; 2],
+    gamma: [f64; 2],
+}
+
+impl PlantStep {
+    fn of(plant: &StageAxisModel) -> Self {
+        let (p00, p10) = plant.plant_step(1.0, 0.0, 0.0);
+        let (p01, p11) = plant.plant_step(0.0, 1.0, 0.0);
+        let (g0, g1) = plant.plant_step(0.0, 0.0, 1.0);
+        Self {
+            phi: [[p00, p01], [p10, p11]],
+            gamma: [g0, g1],
+        }
+    }
+
+    /// (x, ẋ) after one period with u held: m, m/s.
+    #[inline(always)]
+    fn step(&self, x: f64, v: f64, u: f64) -> (f64, f64) {
+        let [[p00, p01], [p10, p11]] = self.phi;
+        (
+            p00 * x + p01 * v + self.gamma[0] * u,
+            p10 * x + p11 * v + self.gamma[1] * u,
+        )
+    }
 }
 
 /// The z loop's state.
@@ -435,13 +491,21 @@ impl Loop<'_> {
         }
     }
 
-    /// One dwell over surface height `s` with local slope `slope` (lazy): returns the pixel
-    /// value (mean z − d_sp over the second half) and updates the line's force records.
-    fn dwell(&self, st: &mut ZState, s: f64, slope: &dyn Fn() -> f64, rec: &mut LineRecord) -> f64 {
+    /// The start of a dwell over surface height `s` with local slope `slope` (lazy). A
+    /// quiescent state (at the loop's fixed point over the same surface height, to the
+    /// `QUIET_*` tolerances) is not stepped: returns the pixel value z − d_sp and records the
+    /// setpoint force. Otherwise records `s` as the dwell's surface and returns `None`: the
+    /// dwell must be stepped ([`Self::dwell_group`]).
+    fn quiet_dwell(
+        &self,
+        st: &mut ZState,
+        s: f64,
+        slope: &dyn Fn() -> f64,
+        rec: &mut LineRecord,
+    ) -> Option<f64> {
         let lk = self.lookup;
-        let a0 = lk.free_amplitude;
         let quiet = (st.z - s - lk.setpoint_separation).abs() < QUIET_SEPARATION
-            && (st.a_f - lk.setpoint_amplitude).abs() < QUIET_AMPLITUDE * a0
+            && (st.a_f - lk.setpoint_amplitude).abs() < QUIET_AMPLITUDE * lk.free_amplitude
             && st.v.abs() < QUIET_VELOCITY
             && !st.stuck
             && s == st.surface;
@@ -451,49 +515,433 @@ impl Loop<'_> {
             if lk.setpoint_peak_force > 0.0 {
                 rec.push_ratio(self, lk.setpoint_peak_force, slope());
             }
-            return st.z - lk.setpoint_separation;
+            return Some(st.z - lk.setpoint_separation);
         }
         st.surface = s;
+        None
+    }
+
+    /// One feedback tick over surface height `s` (the update of the module documentation);
+    /// adds z to the dwell's sum when `averaged`.
+    #[inline(always)]
+    fn tick(&self, st: &mut ZState, s: f64, averaged: bool, acc: &mut DwellSums) {
+        let lk = self.lookup;
+        let d = st.z - s;
+        if st.stuck {
+            if lk.eval(Branch::Retract, d).0 > UNSTICK_RATIO * lk.free_amplitude {
+                st.stuck = false;
+            }
+        } else if d < lk.sticking_separation {
+            st.stuck = true;
+            acc.sticks += 1;
+        }
+        let branch = if st.stuck {
+            Branch::Retract
+        } else {
+            Branch::Approach
+        };
+        let (a, f) = lk.eval(branch, d);
+        acc.peak_force = acc.peak_force.max(f);
+        st.a_f += self.lag * (a - st.a_f);
+        let e = lk.setpoint_amplitude - st.a_f;
+        st.integrator += self.ki_dt * e;
+        let u = st.integrator + self.kp * e;
+        (st.z, st.v) = if self.reference {
+            self.stage.plant_step(st.z, st.v, u)
+        } else {
+            self.plant.step(st.z, st.v, u)
+        };
+        if averaged {
+            acc.sum += st.z;
+        }
+    }
+
+    /// Steps the dwells of up to [`LANES`] independent lines in lockstep, tick by tick:
+    /// `states[l]` over surface `surfaces[l]`. Each lane sees exactly the operations of a dwell
+    /// stepped alone ([`Self::tick`]); the lanes are held as arrays so that the processor
+    /// overlaps their dependency chains and the compiler can vectorise the linear update.
+    /// While no lane is stuck or about to stick (d ≥ d_B), a tick takes the approach branch
+    /// for every lane without the branch logic; otherwise every lane takes [`Self::tick`].
+    /// Unused lanes step a copy of lane 0 and are discarded. Returns each lane's sums; the
+    /// pixel value is `sum / count − d_sp` with `count` = ticks − ⌊ticks/2⌋ (the second half
+    /// of the dwell).
+    fn dwell_group(&self, states: &mut [ZState], surfaces: &[f64]) -> [DwellSums; LANES] {
+        let n = states.len().min(surfaces.len()).min(LANES);
+        let mut acc = [DwellSums::default(); LANES];
+        if n == 0 {
+            return acc;
+        }
+        let lane = |l: usize| if l < n { l } else { 0 };
+        let mut st: [ZState; LANES] = std::array::from_fn(|l| states[lane(l)]);
+        let s: [f64; LANES] = std::array::from_fn(|l| surfaces[lane(l)]);
+        let lk = self.lookup;
         let half = self.ticks / 2;
-        let (mut sum, mut count) = (0.0, 0usize);
-        // the push ratio grows with F at fixed slope: only the dwell's largest F matters
-        let mut f_dwell = 0.0f64;
+        let mut z: [f64; LANES] = std::array::from_fn(|l| st[l].z);
+        let mut v: [f64; LANES] = std::array::from_fn(|l| st[l].v);
+        let mut int: [f64; LANES] = std::array::from_fn(|l| st[l].integrator);
+        let mut a_f: [f64; LANES] = std::array::from_fn(|l| st[l].a_f);
+        let mut sum = [0.0; LANES];
+        let mut peak = [0.0f64; LANES];
+        let mut sticks = [0u64; LANES];
+        let mut stuck = st.iter().any(|x| x.stuck);
         for k in 0..self.ticks {
-            let d = st.z - s;
-            if st.stuck {
-                if lk.eval(Branch::Retract, d).0 > UNSTICK_RATIO * a0 {
-                    st.stuck = false;
+            let averaged = k >= half;
+            let d: [f64; LANES] = std::array::from_fn(|l| z[l] - s[l]);
+            if !stuck && d.iter().all(|&d| d >= lk.sticking_separation) {
+                let mut a = [0.0; LANES];
+                for l in 0..LANES {
+                    let (al, fl) = lk.eval(Branch::Approach, d[l]);
+                    a[l] = al;
+                    peak[l] = peak[l].max(fl);
                 }
-            } else if d < lk.sticking_separation {
-                st.stuck = true;
-                rec.sticks += 1;
+                for l in 0..LANES {
+                    a_f[l] += self.lag * (a[l] - a_f[l]);
+                    let e = lk.setpoint_amplitude - a_f[l];
+                    int[l] += self.ki_dt * e;
+                    (z[l], v[l]) = self.plant.step(z[l], v[l], int[l] + self.kp * e);
+                    if averaged {
+                        sum[l] += z[l];
+                    }
+                }
+                continue;
             }
-            let branch = if st.stuck {
-                Branch::Retract
-            } else {
-                Branch::Approach
+            stuck = false;
+            for l in 0..LANES {
+                (st[l].z, st[l].v, st[l].integrator, st[l].a_f) = (z[l], v[l], int[l], a_f[l]);
+                let mut one = DwellSums {
+                    sum: sum[l],
+                    peak_force: peak[l],
+                    sticks: sticks[l],
+                };
+                self.tick(&mut st[l], s[l], averaged, &mut one);
+                (z[l], v[l], int[l], a_f[l]) = (st[l].z, st[l].v, st[l].integrator, st[l].a_f);
+                (sum[l], peak[l], sticks[l]) = (one.sum, one.peak_force, one.sticks);
+                stuck |= st[l].stuck;
+            }
+        }
+        for l in 0..n {
+            states[l] = ZState {
+                z: z[l],
+                v: v[l],
+                integrator: int[l],
+                a_f: a_f[l],
+                ..st[l]
             };
-            let (a, f) = lk.eval(branch, d);
-            f_dwell = f_dwell.max(f);
-            st.a_f += self.lag * (a - st.a_f);
-            let e = lk.setpoint_amplitude - st.a_f;
-            st.integrator += self.ki_dt * e;
-            let (z, v) = self
-                .plant
-                .plant_step(st.z, st.v, st.integrator + self.kp * e);
-            st.z = z;
-            st.v = v;
-            if k >= half {
-                sum += st.z;
-                count += 1;
+            acc[l] = DwellSums {
+                sum: sum[l],
+                peak_force: peak[l],
+                sticks: sticks[l],
+            };
+        }
+        acc
+    }
+
+    /// [`Self::dwell_group`] the plain way: each dwell alone, tick by tick ([`Self::tick`]).
+    fn dwell_alone(&self, states: &mut [ZState], surfaces: &[f64]) -> [DwellSums; LANES] {
+        let mut acc = [DwellSums::default(); LANES];
+        let half = self.ticks / 2;
+        for ((st, &s), a) in states.iter_mut().zip(surfaces).zip(acc.iter_mut()) {
+            for k in 0..self.ticks {
+                self.tick(st, s, k >= half, a);
             }
         }
-        rec.ticks += self.ticks as u64;
-        rec.max_force = rec.max_force.max(f_dwell);
-        if f_dwell > 0.0 {
-            rec.push_ratio(self, f_dwell, slope());
+        acc
+    }
+
+    /// The pixel value of a stepped dwell: mean z − d_sp over its second half, m.
+    fn dwell_value(&self, acc: &DwellSums) -> f64 {
+        let count = self.ticks - self.ticks / 2;
+        acc.sum / count.max(1) as f64 - self.lookup.setpoint_separation
+    }
+
+    /// Whether a line may start from `start` instead of the state `end` the previous line
+    /// left: same lateral state, neither stuck, and z, the integrator, A_f and ż equal to the
+    /// quiescence tolerances. The loop is then at its fixed point to those tolerances either
+    /// way, and a stable loop keeps the difference of the two continuations below them.
+    fn continues(&self, end: &Carry, start: &Carry) -> bool {
+        let (e, s) = (&end.z, &start.z);
+        end.x_true == start.x_true
+            && end.p == start.p
+            && !e.stuck
+            && !s.stuck
+            && (e.z - s.z).abs() < QUIET_SEPARATION
+            && (e.integrator - s.integrator).abs() < QUIET_SEPARATION
+            && (e.a_f - s.a_f).abs() < QUIET_AMPLITUDE * self.lookup.free_amplitude
+            && (e.v - s.v).abs() < QUIET_VELOCITY
+    }
+}
+
+/// Lines stepped in lockstep by one thread ([`Loop::dwell_group`]).
+const LANES: usize = 4;
+
+/// The sums of one stepped dwell.
+#[derive(Debug, Clone, Copy, Default)]
+struct DwellSums {
+    /// Σ z over the second half, m.
+    sum: f64,
+    /// Largest F_peak over the dwell, N.
+    peak_force: f64,
+    /// Times the tip stuck.
+    sticks: u64,
+}
+
+/// The state between dwells: the x play (true position, play output) and the z loop.
+#[derive(Debug, Clone, Copy)]
+struct Carry {
+    x_true: f64,
+    p: f64,
+    z: ZState,
+}
+
+/// One line (trace and retrace) as it is scanned.
+struct LineRun {
+    /// Row index.
+    i: usize,
+    rng: Pcg64,
+    /// Line offsets of the trace and the retrace, m.
+    offsets: [f64; 2],
+    state: Carry,
+    trace: Vec<f64>,
+    retrace: Vec<f64>,
+    /// Per dwell (0..2·N_x): the state after it and its records.
+    dwells: Vec<(Carry, LineRecord)>,
+}
+
+impl LineRun {
+    /// The line's records: all its dwells'.
+    fn record(&self) -> LineRecord {
+        self.dwells
+            .iter()
+            .fold(LineRecord::default(), |acc, (_, r)| acc.merge(r))
+    }
+}
+
+/// The raster: what every line shares.
+struct Raster<'a> {
+    lp: Loop<'a>,
+    dilated: &'a Dilated,
+    origin: [f64; 2],
+    pitch: [f64; 2],
+    /// Columns.
+    nx: usize,
+    dwell: f64,
+    /// Play half-width b_h, m.
+    b_h: f64,
+    /// Drift speed v_d, m/s.
+    v_d: f64,
+    /// Trace + retrace time of one line, s.
+    line_time: f64,
+    seed: u64,
+    height_noise: Option<Normal<f64>>,
+    line_noise: Option<Normal<f64>>,
+}
+
+impl Raster<'_> {
+    fn x_cmd(&self, j: usize) -> f64 {
+        self.origin[0] + (j as f64 + 0.5) * self.pitch[0]
+    }
+
+    fn y_cmd(&self, i: usize) -> f64 {
+        self.origin[1] + (i as f64 + 0.5) * self.pitch[1]
+    }
+
+    /// The state line `i` starts from when the loop has settled between lines: on the first
+    /// pixel approached from below (line 0), or where the previous retrace ended (at x_cmd(0)
+    /// after a −x step, on the previous row), settled over the surface there.
+    fn assumed_start(&self, i: usize) -> Carry {
+        let b = self.b_h;
+        let (x_true, y_true) = if i == 0 {
+            (self.x_cmd(0) + b, self.y_cmd(0) + b)
+        } else {
+            (self.x_cmd(0) - b, self.y_cmd(i - 1) + b)
+        };
+        let t0 = i as f64 * self.line_time;
+        let s = self
+            .dilated
+            .at(x_true + self.v_d * t0, y_true + self.v_d * t0);
+        Carry {
+            x_true,
+            p: self.x_cmd(0),
+            z: self.lp.settled(s),
         }
-        sum / count.max(1) as f64 - lk.setpoint_separation
+    }
+
+    fn start_line(&self, i: usize, state: Carry) -> LineRun {
+        let mut rng = Pcg64::new(u128::from(self.seed), i as u128);
+        let offsets = [
+            self.line_noise.map_or(0.0, |n| n.sample(&mut rng)),
+            self.line_noise.map_or(0.0, |n| n.sample(&mut rng)),
+        ];
+        LineRun {
+            i,
+            rng,
+            offsets,
+            state,
+            trace: vec![0.0; self.nx],
+            retrace: vec![0.0; self.nx],
+            dwells: Vec::with_capacity(2 * self.nx),
+        }
+    }
+
+    /// Moves line `run` to dwell `q` (0..2·N_x: the trace, then the retrace) and returns the
+    /// true tip–sample position (x, y) there, m.
+    fn move_to(&self, run: &mut LineRun, q: usize) -> (f64, f64) {
+        let nx = self.nx;
+        let j = if q < nx { q } else { 2 * nx - 1 - q };
+        let target = self.x_cmd(j);
+        run.state.x_true = play_inverse(run.state.x_true, run.state.p, target, self.b_h);
+        run.state.p = target;
+        let t = run.i as f64 * self.line_time + (q as f64 + 0.5) * self.dwell;
+        let y_true = self.y_cmd(run.i) + self.b_h;
+        (run.state.x_true + self.v_d * t, y_true + self.v_d * t)
+    }
+
+    /// Stores the value of dwell `q` of `run` with its line offset and white noise, and the
+    /// dwell's state and records.
+    fn store(&self, run: &mut LineRun, q: usize, value: f64, rec: LineRecord) {
+        let nx = self.nx;
+        let pass = usize::from(q >= nx);
+        let noise = self.height_noise.map_or(0.0, |n| n.sample(&mut run.rng));
+        let value = value + run.offsets[pass] + noise;
+        if pass == 0 {
+            run.trace[q] = value;
+        } else {
+            run.retrace[2 * nx - 1 - q] = value;
+        }
+        run.dwells.push((run.state, rec));
+    }
+
+    /// Dwell `q` of up to [`LANES`] lines, their active dwells stepped in lockstep
+    /// ([`Loop::dwell_group`]). Every line's result is the one it has scanned alone.
+    fn step_dwell(&self, runs: &mut [LineRun], q: usize) {
+        let mut lanes = [0usize; LANES];
+        let mut states = [self.lp.settled(0.0); LANES];
+        let mut surfaces = [0.0; LANES];
+        let mut places = [(0.0, 0.0); LANES];
+        let mut n = 0;
+        for (l, run) in runs.iter_mut().enumerate().take(LANES) {
+            let (xs, ys) = self.move_to(run, q);
+            let s = self.dilated.at(xs, ys);
+            let slope = || self.dilated.slope(xs, ys);
+            let mut rec = LineRecord::default();
+            match self.lp.quiet_dwell(&mut run.state.z, s, &slope, &mut rec) {
+                Some(value) => self.store(run, q, value, rec),
+                None => {
+                    lanes[n] = l;
+                    states[n] = run.state.z;
+                    surfaces[n] = s;
+                    places[n] = (xs, ys);
+                    n += 1;
+                }
+            }
+        }
+        if n == 0 {
+            return;
+        }
+        let sums = if self.lp.reference {
+            self.lp.dwell_alone(&mut states[..n], &surfaces[..n])
+        } else {
+            self.lp.dwell_group(&mut states[..n], &surfaces[..n])
+        };
+        for a in 0..n {
+            let run = &mut runs[lanes[a]];
+            run.state.z = states[a];
+            let acc = &sums[a];
+            let mut rec = LineRecord {
+                ticks: self.lp.ticks as u64,
+                sticks: acc.sticks,
+                max_force: acc.peak_force,
+                ..LineRecord::default()
+            };
+            if acc.peak_force > 0.0 {
+                let (xs, ys) = places[a];
+                rec.push_ratio(&self.lp, acc.peak_force, self.dilated.slope(xs, ys));
+            }
+            let value = self.lp.dwell_value(acc);
+            self.store(run, q, value, rec);
+        }
+    }
+
+    /// Scans up to [`LANES`] lines in lockstep, each from its given start state.
+    fn scan_group(&self, starts: &[(usize, Carry)]) -> Vec<LineRun> {
+        let mut runs: Vec<LineRun> = starts.iter().map(|&(i, c)| self.start_line(i, c)).collect();
+        for q in 0..2 * self.nx {
+            self.step_dwell(&mut runs, q);
+        }
+        runs
+    }
+
+    /// Line `guess.i` scanned again from `start`, the state its predecessor really left:
+    /// dwell by dwell until the state after a dwell agrees with `guess`'s after the same
+    /// dwell to the quiescence tolerances ([`Loop::continues`]); from there on both are the
+    /// same trajectory (same commands, same surface, same noise stream), and `guess` supplies
+    /// the rest. Returns the line and the dwells scanned again.
+    fn rescan(&self, start: Carry, guess: LineRun) -> (LineRun, u64) {
+        let mut run = [self.start_line(guess.i, start)];
+        for q in 0..2 * self.nx {
+            self.step_dwell(&mut run, q);
+            let [line] = &mut run;
+            if self.lp.continues(&line.state, &guess.dwells[q].0) {
+                let nx = self.nx;
+                let done = q + 1;
+                if done < nx {
+                    line.trace[done..].copy_from_slice(&guess.trace[done..]);
+                }
+                let back = (2 * nx).saturating_sub(done).min(nx);
+                line.retrace[..back].copy_from_slice(&guess.retrace[..back]);
+                line.dwells.extend_from_slice(&guess.dwells[done..]);
+                line.state = guess.state;
+                let [line] = run;
+                return (line, done as u64);
+            }
+        }
+        let [line] = run;
+        (line, 2 * self.nx as u64)
+    }
+
+    /// Scans `rows` lines. `serial`: each line starts from the state the previous one left
+    /// (the physical raster). Otherwise groups of [`LANES`] lines run in parallel, each from
+    /// [`Self::assumed_start`]; then, in row order, every line whose predecessor did not end
+    /// in that state is scanned again from the carried state ([`Self::rescan`]). Returns the
+    /// lines, the number of lines and of dwells scanned again.
+    fn scan_lines(&self, rows: usize, serial: bool) -> (Vec<LineRun>, u64, u64) {
+        if serial {
+            let mut out: Vec<LineRun> = Vec::with_capacity(rows);
+            for i in 0..rows {
+                let start = out
+                    .last()
+                    .map_or_else(|| self.assumed_start(0), |l| l.state);
+                out.extend(self.scan_group(&[(i, start)]));
+            }
+            return (out, 0, 0);
+        }
+        let groups: Vec<Vec<LineRun>> = (0..rows.div_ceil(LANES))
+            .into_par_iter()
+            .map(|g| {
+                let starts: Vec<(usize, Carry)> = (g * LANES..((g + 1) * LANES).min(rows))
+                    .map(|i| (i, self.assumed_start(i)))
+                    .collect();
+                self.scan_group(&starts)
+            })
+            .collect();
+        let mut out: Vec<LineRun> = Vec::with_capacity(rows);
+        let (mut lines, mut dwells) = (0, 0);
+        for guess in groups.into_iter().flatten() {
+            let start = match out.last() {
+                Some(prev) if !self.lp.continues(&prev.state, &self.assumed_start(guess.i)) => {
+                    prev.state
+                }
+                _ => {
+                    out.push(guess);
+                    continue;
+                }
+            };
+            let (line, again) = self.rescan(start, guess);
+            out.push(line);
+            lines += 1;
+            dwells += again;
+        }
+        (out, lines, dwells)
     }
 }
 
@@ -508,6 +956,17 @@ struct LineRecord {
 }
 
 impl LineRecord {
+    /// Both records together.
+    fn merge(self, o: &LineRecord) -> LineRecord {
+        LineRecord {
+            max_force: self.max_force.max(o.max_force),
+            max_ratio: self.max_ratio.max(o.max_ratio),
+            ticks: self.ticks + o.ticks,
+            quiet: self.quiet + o.quiet,
+            sticks: self.sticks + o.sticks,
+        }
+    }
+
     /// Records F·sinβ/(μ_s′(F_ad,s + F·cosβ)) for slope tanβ = `slope`.
     fn push_ratio(&mut self, lp: &Loop<'_>, f: f64, slope: f64) {
         let beta = slope.atan();
@@ -602,6 +1061,20 @@ pub fn scan_with(
     lookup: &AmplitudeLookup,
     seed: u64,
 ) -> Result<ScanResult, ScanError> {
+    scan_lines_with(setup, sample, request, lookup, seed, false)
+}
+
+/// [`scan_with`]; `serial` scans the lines one after the other, each from the state the
+/// previous one left, one dwell and one tick at a time with the stage model's own plant step
+/// (the reference the parallel, lockstep scan is tested against).
+fn scan_lines_with(
+    setup: &Setup,
+    sample: &Sample,
+    request: &ScanRequest,
+    lookup: &AmplitudeLookup,
+    seed: u64,
+    serial: bool,
+) -> Result<ScanResult, ScanError> {
     let im = &setup.imaging;
     if !(im.feedback_period > 0.0 && im.feedback_period.is_finite()) {
         return Err(ScanError::Parameter {
@@ -692,7 +1165,9 @@ pub fn scan_with(
     let tau_a = 2.0 * setup.cantilever.quality_factor / lever.angular_resonance();
     let lp = Loop {
         lookup,
-        plant,
+        plant: PlantStep::of(&plant),
+        stage: plant.clone(),
+        reference: serial,
         lag: 1.0 - (-im.feedback_period / tau_a).exp(),
         ki_dt: im.integral_gain * im.feedback_period,
         kp: im.proportional_gain,
@@ -700,59 +1175,22 @@ pub fn scan_with(
         mu,
         adhesion,
     };
-    let height_noise = Normal::new(0.0, im.height_noise).ok();
-    let line_noise = Normal::new(0.0, im.line_noise).ok();
-    let x_cmd = |j: usize| request.origin[0] + (j as f64 + 0.5) * dx;
-    let y_cmd = |i: usize| request.origin[1] + (i as f64 + 0.5) * dy;
-    let line_time = 2.0 * nx as f64 * request.dwell;
-
-    let lines: Vec<(Vec<f64>, Vec<f64>, LineRecord)> = (0..ny)
-        .into_par_iter()
-        .map(|i| {
-            let mut rec = LineRecord::default();
-            let mut rng = Pcg64::new(u128::from(seed), i as u128);
-            // start: settled where the previous retrace ended (or on the first pixel)
-            let y_true = y_cmd(i) + b_h;
-            let (mut x_true, mut p) = if i == 0 {
-                (x_cmd(0) + b_h, x_cmd(0))
-            } else {
-                (x_cmd(0) - b_h, x_cmd(0))
-            };
-            let t0 = i as f64 * line_time;
-            let (start_x, start_y, start_t) = if i == 0 {
-                (x_true, y_true, t0)
-            } else {
-                (x_true, y_cmd(i - 1) + b_h, t0)
-            };
-            let mut st = lp.settled(dilated.at(start_x + v_d * start_t, start_y + v_d * start_t));
-            let mut trace = vec![0.0; nx];
-            let mut retrace = vec![0.0; nx];
-            let offsets = [
-                line_noise.map_or(0.0, |n| n.sample(&mut rng)),
-                line_noise.map_or(0.0, |n| n.sample(&mut rng)),
-            ];
-            for (pass, offset) in offsets.iter().enumerate() {
-                for k in 0..nx {
-                    let j = if pass == 0 { k } else { nx - 1 - k };
-                    let target = x_cmd(j);
-                    x_true = play_inverse(x_true, p, target, b_h);
-                    p = target;
-                    let t = t0 + ((pass * nx + k) as f64 + 0.5) * request.dwell;
-                    let (xs, ys) = (x_true + v_d * t, y_true + v_d * t);
-                    let s = dilated.at(xs, ys);
-                    let slope = || dilated.slope(xs, ys);
-                    let mut value = lp.dwell(&mut st, s, &slope, &mut rec);
-                    value += offset + height_noise.map_or(0.0, |n| n.sample(&mut rng));
-                    if pass == 0 {
-                        trace[j] = value;
-                    } else {
-                        retrace[j] = value;
-                    }
-                }
-            }
-            (trace, retrace, rec)
-        })
-        .collect();
+    let raster = Raster {
+        lp,
+        dilated: &dilated,
+        origin: request.origin,
+        pitch: [dx, dy],
+        nx,
+        dwell: request.dwell,
+        b_h,
+        v_d,
+        line_time: 2.0 * nx as f64 * request.dwell,
+        seed,
+        height_noise: Normal::new(0.0, im.height_noise).ok(),
+        line_noise: Normal::new(0.0, im.line_noise).ok(),
+    };
+    let (lines, again, again_dwells) = raster.scan_lines(ny, serial);
+    let line_time = raster.line_time;
 
     let mut stats = ScanStats {
         fine_grid: fine_pixels,
@@ -762,9 +1200,12 @@ pub fn scan_with(
     let (mut max_force, mut max_ratio) = (0.0f64, 0.0f64);
     let mut trace_data = Vec::with_capacity(nx * ny);
     let mut retrace_data = Vec::with_capacity(nx * ny);
-    for (t, r, rec) in lines {
-        trace_data.extend(t);
-        retrace_data.extend(r);
+    stats.rescanned_lines = again;
+    stats.rescanned_dwells = again_dwells;
+    for line in lines {
+        let rec = line.record();
+        trace_data.extend(line.trace);
+        retrace_data.extend(line.retrace);
         stats.ticks += rec.ticks;
         stats.quiet_pixels += rec.quiet;
         stats.sticks += rec.sticks;
@@ -831,3 +1272,6 @@ pub fn scan_with(
         stats,
     })
 }
+
+#[cfg(test)]
+mod tests;
