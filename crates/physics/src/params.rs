@@ -400,6 +400,10 @@ pub struct ImagingParams {
     pub curve_step: f64,
     /// Seed of the imaging noise streams; a scan is reproducible from it.
     pub seed: u64,
+    /// Image formation (MODEL.md §9.4): `lookup` (the z feedback on the amplitude–distance
+    /// lookup, with its lag artefacts) or `direct` (the tip-dilated surface at the stage's
+    /// true positions, with noise, drift and hysteresis but no z-loop dynamics).
+    pub model: ImagingModel,
 }
 
 /// Settings of the closed-loop pushing controller (MODEL.md §5.3–5.4, §8; `nanopush push`).
@@ -660,6 +664,15 @@ option_enum!(
         Off,
         /// Enabled.
         On
+    }
+);
+option_enum!(
+    /// How a scan forms the image (MODEL.md §9.4).
+    ImagingModel {
+        /// The z feedback loop on the amplitude–distance lookup.
+        Lookup,
+        /// The tip-dilated surface itself, without z-loop dynamics.
+        Direct
     }
 );
 option_enum!(

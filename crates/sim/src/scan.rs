@@ -35,6 +35,10 @@
 //!   form; they agree for T_fb ≪ τ_A).
 //! - **Pixel value**: mean of z_apex − d_sp over the second half of the dwell, plus white
 //!   noise σ_h (`imaging.height_noise`) and a per-line, per-direction offset σ_line.
+//! - **Direct model** (`imaging.model = direct`, MODEL.md §9.4): no z loop; the pixel value
+//!   is I at the true position in the dwell's middle, plus the same noise and offsets, and the
+//!   force record is F_peak(d_sp) everywhere: the feedback image's limit for T_px → ∞ (its
+//!   fixed point is z = I + d_sp). Lines are then independent.
 //! - **Lines run in parallel.** The z state is carried from line to line (the retrace's
 //!   end is the next trace's start). Groups of lines are first scanned in parallel, each
 //!   starting with the loop settled (d = d_sp, A_f = A_sp, at rest) where the previous line's
@@ -68,7 +72,7 @@ use crate::tapping::{self, ApproachCurve, Branch, TappingError, TappingParams};
 use nanopush_image::{HeightMap, Tip};
 use nanopush_physics::budget::ForceBudget;
 use nanopush_physics::cantilever::Cantilever;
-use nanopush_physics::params::Setup;
+use nanopush_physics::params::{ImagingModel, Setup};
 use nanopush_physics::stage::StageAxisModel;
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
@@ -511,14 +515,21 @@ impl Loop<'_> {
             && s == st.surface;
         if quiet {
             rec.quiet += 1;
-            rec.max_force = rec.max_force.max(lk.setpoint_peak_force);
-            if lk.setpoint_peak_force > 0.0 {
-                rec.push_ratio(self, lk.setpoint_peak_force, slope());
-            }
+            self.at_setpoint(slope, rec);
             return Some(st.z - lk.setpoint_separation);
         }
         st.surface = s;
         None
+    }
+
+    /// Records a dwell spent at the setpoint: F_peak(d_sp) and its push ratio on the local
+    /// slope (lazy).
+    fn at_setpoint(&self, slope: &dyn Fn() -> f64, rec: &mut LineRecord) {
+        let f = self.lookup.setpoint_peak_force;
+        rec.max_force = rec.max_force.max(f);
+        if f > 0.0 {
+            rec.push_ratio(self, f, slope());
+        }
     }
 
     /// One feedback tick over surface height `s` (the update of the module documentation);
@@ -732,6 +743,8 @@ struct Raster<'a> {
     /// Trace + retrace time of one line, s.
     line_time: f64,
     seed: u64,
+    /// `imaging.model = direct`: pixels are I at the true position, no z loop.
+    direct: bool,
     height_noise: Option<Normal<f64>>,
     line_noise: Option<Normal<f64>>,
 }
@@ -824,6 +837,12 @@ impl Raster<'_> {
             let s = self.dilated.at(xs, ys);
             let slope = || self.dilated.slope(xs, ys);
             let mut rec = LineRecord::default();
+            if self.direct {
+                // `imaging.model = direct`: the dilated surface where the tip really is
+                self.lp.at_setpoint(&slope, &mut rec);
+                self.store(run, q, s, rec);
+                continue;
+            }
             match self.lp.quiet_dwell(&mut run.state.z, s, &slope, &mut rec) {
                 Some(value) => self.store(run, q, value, rec),
                 None => {
@@ -905,7 +924,7 @@ impl Raster<'_> {
     /// in that state is scanned again from the carried state ([`Self::rescan`]). Returns the
     /// lines, the number of lines and of dwells scanned again.
     fn scan_lines(&self, rows: usize, serial: bool) -> (Vec<LineRun>, u64, u64) {
-        if serial {
+        if serial && !self.direct {
             let mut out: Vec<LineRun> = Vec::with_capacity(rows);
             for i in 0..rows {
                 let start = out
@@ -924,6 +943,10 @@ impl Raster<'_> {
                 self.scan_group(&starts)
             })
             .collect();
+        if self.direct {
+            // no z state to carry: the lines are independent
+            return (groups.into_iter().flatten().collect(), 0, 0);
+        }
         let mut out: Vec<LineRun> = Vec::with_capacity(rows);
         let (mut lines, mut dwells) = (0, 0);
         for guess in groups.into_iter().flatten() {
@@ -1186,6 +1209,7 @@ fn scan_lines_with(
         v_d,
         line_time: 2.0 * nx as f64 * request.dwell,
         seed,
+        direct: im.model == ImagingModel::Direct,
         height_noise: Normal::new(0.0, im.height_noise).ok(),
         line_noise: Normal::new(0.0, im.line_noise).ok(),
     };

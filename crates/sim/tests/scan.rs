@@ -369,3 +369,103 @@ fn oversampling_stops_at_a_quarter_of_the_smallest_radius() {
     assert_eq!(oversampling(4, 5.0 * NM, 7.5 * NM), 2);
     assert_eq!(oversampling(0, 50.0 * NM, 20.0 * NM), 1);
 }
+
+/// Max |a − b| over the trace and the retrace, m.
+fn max_difference(a: &ScanResult, b: &ScanResult) -> f64 {
+    a.trace
+        .data
+        .iter()
+        .chain(&a.retrace.data)
+        .zip(b.trace.data.iter().chain(&b.retrace.data))
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_direct_image_is_the_dilated_surface_within_the_noise() {
+    // imaging.model = direct: no z loop; noise-free, the pixels are the closed-form image of
+    // the sphere where the tip really is (hysteresis shifts x by ±b_h)
+    let quiet = setup(&["imaging.model=direct", "imaging.height_noise=0.0"]);
+    let (radius, pitch, n) = (121.0 * NM, 20.0 * NM, 40);
+    let centre = [20.3 * pitch, 20.6 * pitch];
+    let sample = sample_with(&quiet, vec![at(centre[0], centre[1], radius)]);
+    let req = ScanRequest {
+        origin: [0.0, 0.0],
+        size: [n as f64 * pitch; 2],
+        pixels: [n, n],
+        dwell: quiet.imaging.dwell,
+    };
+    let clean = scan_with(&quiet, &sample, &req, lookup(), 1).unwrap();
+    assert_eq!(clean.stats.ticks, 0);
+    let b_h = clean.truth.hysteresis_half_width;
+    assert!(b_h > 0.0);
+    let (r, alpha) = (quiet.tip.radius, quiet.tip.cone_half_angle());
+    let tol = 0.5 * NM + pitch / clean.stats.oversampling as f64 / alpha.tan();
+    for (map, shift) in [(&clean.trace, b_h), (&clean.retrace, -b_h)] {
+        for i in 0..n {
+            for j in 0..n {
+                let (x, y) = map.pixel_centre(i, j);
+                let rho = (x + shift - centre[0]).hypot(y + b_h - centre[1]);
+                let exact = dilated_sphere(rho, radius, r, alpha);
+                let got = map.get(i, j).unwrap();
+                assert!(
+                    (got - exact).abs() <= tol,
+                    "({i}, {j}): {got:e} vs {exact:e}"
+                );
+            }
+        }
+    }
+    // with the default noise: the difference is white noise of σ_h
+    let noisy = setup(&["imaging.model=direct"]);
+    let res = scan_with(&noisy, &sample, &req, lookup(), 1).unwrap();
+    let diff: Vec<f64> = res
+        .trace
+        .data
+        .iter()
+        .zip(&clean.trace.data)
+        .map(|(a, b)| a - b)
+        .collect();
+    let m = diff.len() as f64;
+    let mean = diff.iter().sum::<f64>() / m;
+    let sd = (diff.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / m).sqrt();
+    let sigma = noisy.imaging.height_noise;
+    assert!(mean.abs() < 4.0 * sigma / m.sqrt(), "mean {mean:e}");
+    assert!((sd / sigma - 1.0).abs() < 0.06, "sd {sd:e}");
+}
+
+#[test]
+fn the_feedback_image_converges_to_the_direct_one_as_the_dwell_grows() {
+    let direct = setup(&["imaging.model=direct", "imaging.height_noise=0.0"]);
+    let feedback = setup(&["imaging.height_noise=0.0"]);
+    let (radius, pitch, n) = (121.0 * NM, 20.0 * NM, 40);
+    let sample = sample_with(&feedback, vec![at(20.3 * pitch, 1.5 * pitch, radius)]);
+    let mut errors = Vec::new();
+    for dwell in [10e-3, 40e-3, 160e-3] {
+        let req = ScanRequest {
+            origin: [0.0, 0.0],
+            size: [n as f64 * pitch, 3.0 * pitch],
+            pixels: [n, 3],
+            dwell,
+        };
+        let a = scan_with(&direct, &sample, &req, lookup(), 1).unwrap();
+        let b = scan_with(&feedback, &sample, &req, lookup(), 1).unwrap();
+        errors.push(max_difference(&a, &b));
+    }
+    // the loop's lag artefacts (tens of nm at the default dwell) vanish as it settles
+    assert!(errors[0] > 10.0 * NM, "{errors:?}");
+    assert!(errors.windows(2).all(|w| w[1] < 0.1 * w[0]), "{errors:?}");
+    assert!(errors[2] < 1e-3 * NM, "{errors:?}");
+}
+
+#[test]
+fn an_unknown_imaging_model_is_refused_naming_the_key_and_the_choices() {
+    let err = ScenarioBuilder::new()
+        .set("imaging.model=feedback")
+        .and_then(|b| b.build())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("imaging.model") && err.contains("lookup") && err.contains("direct"),
+        "{err}"
+    );
+}
