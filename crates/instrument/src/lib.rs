@@ -80,7 +80,8 @@ pub struct Capabilities {
     /// Largest speed of each stage axis the hardware follows without losing its closed loop,
     /// m/s.
     pub max_speed: [f64; 3],
-    /// Position-sensor resolution of each axis, m (seed: 10 nm): readings are quantised to it.
+    /// Position-sensor resolution of each axis, m (seed: 10 nm): the step of a quantised
+    /// reading, or the noise floor of an analogue (e.g. capacitive) sensor.
     pub stage_resolution: [f64; 3],
     /// Servo (position-loop) period of the stage, s: the shortest `dt` of
     /// [`Instrument::advance`] that means anything (MODEL.md §4.2: 0.1 ms).

@@ -205,6 +205,11 @@ pub struct StageParams {
     /// Sensor resolution q_z of the z axis, m (0.1 nm, [choice]: a capacitive z sensor; with
     /// q_z = 10 nm a 16.9 N/m lever would see 169 nN force steps).
     pub z_resolution: f64,
+    /// What the resolution q (and q_z) means (MODEL.md §4.3): `quantised` (the sensor reads
+    /// q·round(x/q) and the integrator holds in a dead band |e| < q/2) or `noise_equivalent`
+    /// (an analogue sensor, e.g. capacitive, whose resolution is its noise floor: white noise
+    /// of the quantiser's variance q²/12 is added to the reading, no rounding, no dead band).
+    pub resolution_model: ResolutionModel,
     /// Hysteresis as a fraction η_h of the span, dimensionless (0.001).
     pub hysteresis_ratio: f64,
     /// Reference span X_span for the hysteresis play, m (10 µm).
@@ -669,6 +674,18 @@ option_enum!(
         FixedAngle,
         /// Height given by `push.height`.
         FixedHeight
+    }
+);
+option_enum!(
+    /// What the stage's position resolution q is (MODEL.md §4.3).
+    ResolutionModel {
+        /// A digital sensor: readings are multiples of q and the servo holds its integrator
+        /// while |x_cmd − x_meas| < q/2, so the stage moves in move–hold steps.
+        Quantised,
+        /// An analogue sensor whose resolution is its noise floor: white noise of standard
+        /// deviation q/√12 on the reading, no rounding and no dead band, so the stage moves
+        /// smoothly.
+        NoiseEquivalent
     }
 );
 

@@ -17,7 +17,7 @@
 mod creep;
 mod plant;
 
-use crate::params::{ServoLaw, StageLoop, StageParams};
+use crate::params::{ResolutionModel, ServoLaw, StageLoop, StageParams};
 use creep::{CreepKernel, CreepModes};
 use nalgebra::Vector3;
 use plant::ZohPlant;
@@ -42,6 +42,8 @@ pub struct StageAxisModel {
     loop_mode: StageLoop,
     /// Sensor resolution q (0: none), m.
     resolution: f64,
+    /// What q means: a quantiser with a dead band, or a noise floor.
+    resolution_model: ResolutionModel,
     /// Play half-width b_h = η_h·X_span/2, m.
     play_half_width: f64,
     /// Travel range [min, max] of the actuator command, m.
@@ -120,6 +122,7 @@ impl StageAxisModel {
             derivative_gain,
             loop_mode: p.loop_mode,
             resolution: p.resolution,
+            resolution_model: p.resolution_model,
             play_half_width: 0.5 * p.hysteresis_ratio * p.hysteresis_span,
             range: (p.range_min, p.range_max),
             drift_velocity: p.drift_velocity,
@@ -144,11 +147,40 @@ impl StageAxisModel {
         self.resolution
     }
 
+    /// What the resolution q means (`stage.resolution_model`).
+    pub fn resolution_model(&self) -> ResolutionModel {
+        self.resolution_model
+    }
+
+    /// Standard deviation of the white noise the caller must add to each sensor reading, m:
+    /// σ = σ_pos with a quantised sensor, and σ = √(σ_pos² + q²/12) with a noise-equivalent
+    /// one, where q²/12 is the variance of the rounding error of a quantiser of step q fed a
+    /// signal that varies over many steps (Widrow & Kollár, *Quantization Noise*, 2008, ch. 4).
+    ///
+    /// Why "noise equivalent": the seed's stage is a closed-loop piezo stage with "10 nm
+    /// resolution" (MODEL.md §12.2). Its position sensor (capacitive or strain gauge) is
+    /// analogue; its resolution is the noise floor of the reading, and the servo acts on every
+    /// fluctuation, so the stage moves smoothly with a small position jitter. Modelling it as a
+    /// quantiser with a dead band instead makes the stage advance in move–hold jerks of q at
+    /// every 10 ms set-point step, and the particle re-sticks at every hold (stick–slip the
+    /// seed did not see). The same variance keeps the information per reading equal in both
+    /// models; only the nonlinearity differs. `position_noise` is σ_pos, m.
+    pub fn reading_noise(&self, position_noise: f64) -> f64 {
+        match self.resolution_model {
+            ResolutionModel::Quantised => position_noise,
+            ResolutionModel::NoiseEquivalent => {
+                (position_noise.powi(2) + self.resolution.powi(2) / 12.0).sqrt()
+            }
+        }
+    }
+
     /// Advances the axis by one servo period T_sv and returns the new measurement
-    /// x_meas = q·round((x + e_h + n)/q), m (no rounding when q = 0).
+    /// x_meas = q·round((x + e_h + n)/q), m (no rounding when q = 0 or with
+    /// `resolution_model = noise_equivalent`, where x_meas = x + e_h + n and n carries the
+    /// resolution noise, see [`Self::reading_noise`]).
     ///
     /// Closed loop (MODEL.md §4.2), with e = x_cmd − x_meas: the integrator
-    /// I ← I + κ_I·T_sv·e except in the dead band |e| < q/2, and
+    /// I ← I + κ_I·T_sv·e except in the dead band |e| < q/2 (quantised sensor only), and
     /// u = I + K_P·e − K_D·(x_meas − x_meas,prev)/T_sv (P and D only with `servo = pid`; D acts
     /// on the measurement). u is clamped to the travel range, and the integrator does not wind
     /// further while u is saturated in the direction of e (conditional-integration anti-windup).
@@ -172,7 +204,7 @@ impl StageAxisModel {
                 let e = x_cmd - state.measured;
                 let rate = (state.measured - state.measured_previous) / self.period;
                 let pd = self.proportional_gain * e - self.derivative_gain * rate;
-                if e.abs() >= 0.5 * self.resolution {
+                if e.abs() >= 0.5 * self.dead_band() {
                     let next = state.integrator + self.integral_gain * self.period * e;
                     let winding = (next + pd > hi && e > 0.0) || (next + pd < lo && e < 0.0);
                     if !winding {
@@ -201,10 +233,19 @@ impl StageAxisModel {
         state.measured
     }
 
-    /// q·round(x/q), m; the identity when q = 0.
+    /// q·round(x/q), m; the identity when q = 0 or the sensor is noise-equivalent.
     fn quantise(&self, x: f64) -> f64 {
-        let q = self.resolution;
+        let q = self.dead_band();
         if q > 0.0 { q * (x / q).round() } else { x }
+    }
+
+    /// The step of the reading and the width of the servo's dead band, m: q for a quantised
+    /// sensor, 0 for a noise-equivalent one.
+    fn dead_band(&self) -> f64 {
+        match self.resolution_model {
+            ResolutionModel::Quantised => self.resolution,
+            ResolutionModel::NoiseEquivalent => 0.0,
+        }
     }
 
     /// Advances the bare plant (x, ẋ) by one servo period with the command u held, exactly

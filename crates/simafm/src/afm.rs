@@ -74,7 +74,10 @@ pub struct SimulatedAfm {
     t: f64,
     rng: Pcg64,
     force_noise: Option<Normal<f64>>,
+    /// Reading noise of the lateral axes (σ_pos, plus q/√12 for a noise-equivalent sensor).
     position_noise: Option<Normal<f64>>,
+    /// Reading noise of the z axis (σ_pos, plus q_z/√12 for a noise-equivalent sensor).
+    position_noise_z: Option<Normal<f64>>,
     lever: Cantilever,
     apex: TipSubstrate,
     engaged: Option<Engaged>,
@@ -133,14 +136,15 @@ impl SimulatedAfm {
         let mut afm = Self {
             setup: setup.clone(),
             sample,
-            axis,
-            axis_z,
             stage: Stage3::new(start),
             target: start,
             t: 0.0,
             rng: Pcg64::seed_from_u64(seed),
             force_noise: normal(st.force_noise),
-            position_noise: normal(st.position_noise),
+            position_noise: normal(axis.reading_noise(st.position_noise)),
+            position_noise_z: normal(axis_z.reading_noise(st.position_noise)),
+            axis,
+            axis_z,
             apex: TipSubstrate::new(setup),
             lever,
             engaged: None,
@@ -288,8 +292,15 @@ impl SimulatedAfm {
 
     fn tick(&mut self) {
         let mut noise = Vector3::zeros();
-        if let Some(n) = self.position_noise {
-            for k in 0..3 {
+        for (k, n) in [
+            self.position_noise,
+            self.position_noise,
+            self.position_noise_z,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if let Some(n) = n {
                 noise[k] = n.sample(&mut self.rng);
             }
         }

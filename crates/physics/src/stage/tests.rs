@@ -14,6 +14,7 @@ fn defaults() -> StageParams {
         loop_mode: StageLoop::Closed,
         resolution: 10e-9,
         z_resolution: 10e-9,
+        resolution_model: ResolutionModel::Quantised,
         hysteresis_ratio: 1e-3,
         hysteresis_span: 10e-6,
         range_min: 0.0,
@@ -256,4 +257,84 @@ fn pid_converges_and_saturates_without_windup() {
         m.step(&mut s, 60e-6, 0.0);
     }
     close(m.true_position(&s), 60e-6, 1e-15);
+}
+
+/// The true-position speeds of a stage following the controllers' set-point staircase (Δs =
+/// 10 nm held for T_c = 10 ms, 1 µm/s on average, MODEL.md §8), over 1 ms windows once the
+/// motion is periodic: (slowest, fastest), m/s.
+fn staircase_speeds(p: &StageParams) -> (f64, f64) {
+    let m = StageAxisModel::from_params(p);
+    let (step, hold, window) = (10e-9, 100usize, 10usize);
+    let mut s = StageAxisState::new(20e-6);
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    let mut cmd = 20e-6;
+    let mut last = m.true_position(&s);
+    for n in 0..(200 * hold) {
+        if n % hold == 0 {
+            cmd += step;
+        }
+        m.step(&mut s, cmd, 0.0);
+        if (n + 1) % window == 0 {
+            let x = m.true_position(&s);
+            if n > 100 * hold {
+                let v = (x - last) / (window as f64 * m.servo_period());
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+            last = x;
+        }
+    }
+    (lo, hi)
+}
+
+/// Regression for the session-3 finding (MODEL.md §4.3): a quantised sensor with the dead
+/// band stops the stage for part of every set-point step (move–hold; the integrator's holds
+/// ring the 500 Hz resonance, so in some 1 ms windows it even runs backwards at ~1 µm/s),
+/// while a noise-equivalent
+/// (analogue) sensor lets the integral loop follow the staircase as the first-order lag it is
+/// (time constant τ = 1/κ_I): after each step of Δ the speed decays as Δ/τ·e^(−t/τ) from
+/// v_max = (Δ/τ)/(1 − e^(−T/τ)) to v_min = (Δ/τ)/(e^(T/τ) − 1): 1.98 and 0.41 µm/s for
+/// Δ = 10 nm, T = 10 ms, τ = 6.37 ms. The 1 ms windows average over the 500 Hz resonance and
+/// smooth the peaks (≈ 10 %).
+#[test]
+fn noise_equivalent_sensor_moves_smoothly_where_the_quantised_one_holds() {
+    let no_play = StageParams {
+        hysteresis_ratio: 0.0,
+        ..defaults()
+    };
+    let (q_lo, _) = staircase_speeds(&no_play);
+    assert!(q_lo < 0.1e-6, "quantised: slowest window {q_lo:e} m/s");
+    let smooth = StageParams {
+        resolution_model: ResolutionModel::NoiseEquivalent,
+        ..no_play
+    };
+    let (lo, hi) = staircase_speeds(&smooth);
+    let (delta, t, tau): (f64, f64, f64) = (10e-9, 10e-3, 1.0 / 157.08);
+    let v_max = delta / tau / (1.0 - (-t / tau).exp());
+    let v_min = delta / tau / ((t / tau).exp() - 1.0);
+    close(lo, v_min, 0.15 * v_min);
+    close(hi, v_max, 0.15 * v_max);
+}
+
+/// A noise-equivalent sensor is never rounded, and the noise it asks for is the quantiser's
+/// rms q/√12 added in quadrature to σ_pos.
+#[test]
+fn noise_equivalent_readings_are_not_rounded() {
+    let p = StageParams {
+        resolution_model: ResolutionModel::NoiseEquivalent,
+        hysteresis_ratio: 0.0,
+        ..defaults()
+    };
+    let m = StageAxisModel::from_params(&p);
+    close(m.reading_noise(0.0), 10e-9 / 12f64.sqrt(), 1e-20);
+    close(
+        m.reading_noise(1e-9),
+        (1e-18 + 1e-16 / 12.0f64).sqrt(),
+        1e-20,
+    );
+    let q = StageAxisModel::from_params(&defaults());
+    assert_eq!(q.reading_noise(1e-9), 1e-9);
+    let mut s = StageAxisState::new(20e-6);
+    let meas = m.step(&mut s, 20e-6, 3.3e-9);
+    close(meas, 20e-6 + 3.3e-9, 1e-15);
 }
