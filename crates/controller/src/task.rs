@@ -381,8 +381,9 @@ fn check_request(
 /// 1. refuse a target outside the stage range before anything moves;
 /// 2. auto-park where the tip is (§5.4), image (centred on the selected position, or where the
 ///    tip is), detect, select the particle;
-/// 3. plan (§5.2), travel to A at park height, lower to the pushing height, find contact B,
-///    push through C with controller I or II (§8.1–8.2), retract, return to A, re-park;
+/// 3. plan (§5.2), travel to A at park height, re-park there, lower to the pushing height at
+///    the pushing speed, find contact B, push through C with controller I or II (§8.1–8.2),
+///    retract, return to A;
 /// 4. re-image (centred between P and T), re-detect the particle nearest to where the push
 ///    should have left it; on a contact loss, a short push or a force-limit stop after the
 ///    particle moved, push the rest, up to `max_retries` times;
@@ -459,19 +460,37 @@ pub fn run_task_with<I: Instrument>(
         let Some(pl) = plan(pos, req.target, big_r, r_tip, spec.clearance, theta0) else {
             break Outcome::Success;
         };
-        let park = *parks.last().unwrap_or(&parks[0]);
-        let z_push = park.substrate_z_m + spec.height.height(big_r, r_tip);
+        let last_park = *parks.last().unwrap_or(&parks[0]);
+        let z_guess = last_park.substrate_z_m + spec.height.height(big_r, r_tip);
         for (what, pt) in [("start point A", pl.start_m), ("target", req.target)] {
-            check_target(&caps, [pt[0], pt[1], z_push]).map_err(|_| TaskError::PlanOutOfRange {
-                what: what.into(),
-                x: pt[0],
-                y: pt[1],
+            check_target(&caps, [pt[0], pt[1], z_guess]).map_err(|_| {
+                TaskError::PlanOutOfRange {
+                    what: what.into(),
+                    x: pt[0],
+                    y: pt[1],
+                }
             })?;
         }
         let at = probe.setpoint;
-        ctx.travel(&mut probe, [at[0], at[1], park.park_z_m])?;
-        ctx.travel(&mut probe, [pl.start_m[0], pl.start_m[1], park.park_z_m])?;
-        ctx.travel(&mut probe, [pl.start_m[0], pl.start_m[1], z_push])?;
+        let safe_z = last_park.park_z_m.max(at[2]);
+        ctx.travel(&mut probe, [at[0], at[1], safe_z])?;
+        ctx.travel(&mut probe, [pl.start_m[0], pl.start_m[1], safe_z])?;
+        // re-park at A before every push (MODEL.md §5.3 step 2): the substrate height and the
+        // force offset under the pushing point, not where the last park was made (tilt, force
+        // drift over the image's 50 s)
+        let park = auto_park(&mut probe, &ctx.park_settings())?;
+        parks.push(park);
+        let z_push = park.substrate_z_m + spec.height.height(big_r, r_tip);
+        // lower at the pushing speed, not the travel speed: a tip that meets something on the
+        // way down (a particle not where the image says) then stops within one control step
+        // of deflection, k·Δs, instead of k·(travel speed)·T_c
+        probe.move_to(
+            [pl.start_m[0], pl.start_m[1], z_push],
+            spec.step / spec.interval,
+            p.settle_tolerance,
+            1.0,
+            Phase::Travel,
+        )?;
         let start = [pl.start_m[0], pl.start_m[1], z_push];
         let contact = find_contact(
             &mut probe,
@@ -561,7 +580,6 @@ pub fn run_task_with<I: Instrument>(
         ];
         ctx.travel(&mut probe, up)?;
         ctx.travel(&mut probe, [pl.start_m[0], pl.start_m[1], up[2]])?;
-        parks.push(auto_park(&mut probe, &ctx.park_settings())?);
         let mid = [
             0.5 * (pos[0] + req.target[0]),
             0.5 * (pos[1] + req.target[1]),

@@ -214,6 +214,11 @@ pub struct StageParams {
     pub hysteresis_ratio: f64,
     /// Reference span X_span for the hysteresis play, m (10 µm).
     pub hysteresis_span: f64,
+    /// Form of the sensor hysteresis (MODEL.md §4.3): `play` (one play operator of half-width
+    /// b_h = η_h·X_span/2: a 2·b_h dead zone after every reversal, i.e. backlash) or
+    /// `prandtl_ishlinskii` (plays with half-widths log-spaced from 0.1 nm to X_span/2: a loop
+    /// of width η_h·s for every stroke s, equal to the play's at s = X_span).
+    pub hysteresis_model: HysteresisModel,
     /// Lower end of the travel range of every axis, m (0).
     pub range_min: f64,
     /// Upper end of the travel range of every axis, m (100 µm).
@@ -728,3 +733,13 @@ impl SampleParams {
         self.tilt_y_deg.to_radians()
     }
 }
+option_enum!(
+    /// Form of the stage sensor's hysteresis (MODEL.md §4.3).
+    HysteresisModel {
+        /// One play operator of half-width b_h = η_h·X_span/2 (backlash: a dead zone of 2·b_h
+        /// after every reversal).
+        Play,
+        /// A Prandtl–Ishlinskii sum of plays whose loop is η_h of every stroke.
+        PrandtlIshlinskii
+    }
+);

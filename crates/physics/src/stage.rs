@@ -1,8 +1,10 @@
 //! The closed-loop piezo stage, one axis at a time (MODEL.md §4, seed (12)).
 //!
 //! Each axis is a second-order plant ẍ + 2ζω·ẋ + ω²·x = ω²·u driven by a discrete servo of
-//! period T_sv, with the imperfections of MODEL.md §4.3: sensor resolution q, a play-operator
-//! hysteresis of half-width b_h in the position sensor, sensor noise, a drift of the true
+//! period T_sv, with the imperfections of MODEL.md §4.3: sensor resolution q (a quantiser or a
+//! noise floor, `stage.resolution_model`), a hysteresis in the position sensor (one play of
+//! half-width b_h, or a Prandtl–Ishlinskii operator whose loop is η_h of every stroke,
+//! `stage.hysteresis_model`), sensor noise, a drift of the true
 //! tip–substrate position that the servo cannot see, and logarithmic creep in open loop.
 //!
 //! The model is deterministic and does no I/O: noise samples are passed in by the caller
@@ -15,10 +17,12 @@
 //! x_meas(t_k + T_sv) with the noise sample n. The returned value is that new measurement.
 
 mod creep;
+mod hysteresis;
 mod plant;
 
-use crate::params::{ResolutionModel, ServoLaw, StageLoop, StageParams};
+use crate::params::{HysteresisModel, ResolutionModel, ServoLaw, StageLoop, StageParams};
 use creep::{CreepKernel, CreepModes};
+use hysteresis::{PLAYS, PrandtlIshlinskii};
 use nalgebra::Vector3;
 use plant::ZohPlant;
 use std::f64::consts::PI;
@@ -46,6 +50,8 @@ pub struct StageAxisModel {
     resolution_model: ResolutionModel,
     /// Play half-width b_h = η_h·X_span/2, m.
     play_half_width: f64,
+    /// The sensor hysteresis: one play of half-width b_h, or the Prandtl–Ishlinskii operator.
+    hysteresis: Hysteresis,
     /// Travel range [min, max] of the actuator command, m.
     range: (f64, f64),
     /// Drift velocity v_d of the true tip–substrate position, m/s.
@@ -54,6 +60,13 @@ pub struct StageAxisModel {
     creep_coefficient: f64,
     plant: ZohPlant,
     creep: CreepKernel,
+}
+
+/// The sensor hysteresis of `stage.hysteresis_model`.
+#[derive(Debug, Clone, PartialEq)]
+enum Hysteresis {
+    Play,
+    PrandtlIshlinskii(PrandtlIshlinskii),
 }
 
 /// The evolving state of one stage axis. Build it at rest with [`StageAxisState::new`].
@@ -81,6 +94,8 @@ pub struct StageAxisState {
     pub creep_origin: f64,
     /// Open loop: the creep filter modes, m.
     creep_modes: CreepModes,
+    /// `prandtl_ishlinskii` hysteresis: the outputs of its plays, m.
+    plays: [f64; PLAYS],
 }
 
 impl StageAxisState {
@@ -98,6 +113,7 @@ impl StageAxisState {
             measured_previous: x0,
             creep_origin: x0,
             creep_modes: [0.0; _],
+            plays: [x0; PLAYS],
         }
     }
 }
@@ -124,6 +140,12 @@ impl StageAxisModel {
             resolution: p.resolution,
             resolution_model: p.resolution_model,
             play_half_width: 0.5 * p.hysteresis_ratio * p.hysteresis_span,
+            hysteresis: match p.hysteresis_model {
+                HysteresisModel::Play => Hysteresis::Play,
+                HysteresisModel::PrandtlIshlinskii => Hysteresis::PrandtlIshlinskii(
+                    PrandtlIshlinskii::new(p.hysteresis_ratio, p.hysteresis_span),
+                ),
+            },
             range: (p.range_min, p.range_max),
             drift_velocity: p.drift_velocity,
             creep_coefficient: p.creep_coefficient,
@@ -186,8 +208,10 @@ impl StageAxisModel {
     /// further while u is saturated in the direction of e (conditional-integration anti-windup).
     /// Open loop (MODEL.md §4.3): u = x_cmd + γ_c·Σ_j Δ_j·log10(1 + (t − t_j)/t_c), the creep of
     /// every command change Δ_j since the state was created, superposed.
-    /// The plant is then integrated exactly with u held (zero-order hold), the play operator
-    /// p ← min(x + b_h, max(x − b_h, p)) is updated, and the drift offset grows by v_d·T_sv.
+    /// The plant is then integrated exactly with u held (zero-order hold), the sensor
+    /// hysteresis is updated (`play`: the single play operator below; `prandtl_ishlinskii`:
+    /// the weighted plays of `stage/hysteresis.rs`, a loop of η_h of every stroke; `play`:
+    /// p ← min(x + b_h, max(x − b_h, p))), and the drift offset grows by v_d·T_sv.
     ///
     /// `x_cmd` is the commanded position, m; `position_noise_sample` the sensor noise n for this
     /// sample, m (0 for reference runs). Sources: seed (12) and its closed-loop stage; MODEL.md
@@ -226,8 +250,15 @@ impl StageAxisModel {
                 .advance(state.position, state.velocity, state.command);
         state.time += self.period;
         state.drift += drift * self.period;
-        let b = self.play_half_width;
-        state.play = (state.position + b).min((state.position - b).max(state.play));
+        state.play = match &self.hysteresis {
+            Hysteresis::Play => {
+                let b = self.play_half_width;
+                (state.position + b).min((state.position - b).max(state.play))
+            }
+            Hysteresis::PrandtlIshlinskii(pi) => {
+                state.position + pi.update(&mut state.plays, state.position)
+            }
+        };
         state.measured_previous = state.measured;
         state.measured = self.quantise(state.play + noise);
         state.measured

@@ -44,6 +44,13 @@ impl MapFigure {
 
     /// Writes the map as a PNG (`.png` only: a raster does not belong in an SVG).
     pub fn save_png(&self, path: &Path) -> Result<(), PlotError> {
+        self.save_png_at(path, [0.0, 0.0])
+    }
+
+    /// [`Self::save_png`] with the axes labelled in a frame in which the map's corner (row 0,
+    /// column 0) lies at `origin` (x, y), m: e.g. stage coordinates, for an image whose
+    /// `xoff`, `yoff` place it on the stage. The circles stay in the map's coordinates.
+    pub fn save_png_at(&self, path: &Path, origin: [f64; 2]) -> Result<(), PlotError> {
         register_font();
         let shown = path.display().to_string();
         if path.extension().and_then(|e| e.to_str()) != Some("png") {
@@ -59,7 +66,7 @@ impl MapFigure {
         let mut buffer = vec![0u8; (w * h * 3) as usize];
         {
             let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
-            self.draw(&root).map_err(|e| PlotError::Draw {
+            self.draw(&root, origin).map_err(|e| PlotError::Draw {
                 path: shown.clone(),
                 message: e,
             })?;
@@ -77,6 +84,7 @@ impl MapFigure {
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
+        origin: [f64; 2],
     ) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(e)?;
@@ -100,6 +108,8 @@ impl MapFigure {
         chart
             .configure_mesh()
             .disable_mesh()
+            .x_label_formatter(&|v| format!("{:.2}", v + origin[0] * um))
+            .y_label_formatter(&|v| format!("{:.2}", v + origin[1] * um))
             .x_desc("x (µm)")
             .y_desc("y (µm)")
             .label_style((FONT, 14))

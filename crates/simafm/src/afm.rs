@@ -15,6 +15,7 @@ use nanopush_sim::trace::{Event, Mode};
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
+use std::collections::VecDeque;
 
 /// One ground-truth sample of the simulated instrument (what a real AFM cannot report).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,6 +84,9 @@ pub struct SimulatedAfm {
     engaged: Option<Engaged>,
     /// Base position (substrate frame) at the last contact solve, m.
     solved: Vector3<f64>,
+    /// Recent base positions (substrate frame, m), one per servo period, the oldest at least
+    /// `push.step` behind the newest: where the chord to a touch starts.
+    recent: VecDeque<Vector3<f64>>,
     /// Stage z of the substrate plane, m.
     surface_z: f64,
     /// Noise-free measured force at the latest tick, N.
@@ -149,6 +153,7 @@ impl SimulatedAfm {
             lever,
             engaged: None,
             solved: Vector3::zeros(),
+            recent: VecDeque::new(),
             surface_z,
             signal: 0.0,
             truth: Vec::new(),
@@ -236,13 +241,22 @@ impl SimulatedAfm {
 
     /// Updates the contact physics at base `b` (substrate frame, m); `force_solve` solves the
     /// particle contact even when the base moved less than `simulation.max_step`.
+    ///
+    /// Until the touch the session is advanced only along a chord of the base path at least
+    /// `push.step` (10 nm) long, from a base of `recent` to the first base that
+    /// touches (tried on a copy of the session each servo period): the planar contact model
+    /// fixes its push direction at touch from the base motion of that call
+    /// (`ContactSession::advance`), and the servo jitter of a noise-equivalent stage over one
+    /// servo period (~0.3 nm of lateral noise against 0.1 nm of travel at 1 µm/s) is not a
+    /// push direction; the motion over a control step is. The touch itself is still located
+    /// on the chord to within the solver's tolerance.
     fn contact(&mut self, b: Vector3<f64>, force_solve: bool) {
         if self.engaged.is_none()
             && let Some(i) = self.near_particle(b)
         {
             let p = self.sample.particles[i].position;
             let h = self.sample.substrate_height(p[0], p[1]);
-            let from = self.solved;
+            let from = *self.recent.front().unwrap_or(&self.solved);
             let setup = self.particle_setup(i);
             if let Ok(session) =
                 ContactSession::new(&setup, p, [from.x, from.y, from.z - h], self.t)
@@ -255,8 +269,21 @@ impl SimulatedAfm {
         if let Some(e) = &mut self.engaged {
             let p = self.sample.particles[e.index].position;
             let h = self.sample.substrate_height(p[0], p[1]);
-            if force_solve || (b - self.solved).norm() >= max_step {
+            let advanced = if matches!(e.session.mode(), Mode::Free) {
+                let mut trial = e.session.clone();
+                trial.advance([b.x, b.y, b.z - h], self.t);
+                let touched = !matches!(trial.mode(), Mode::Free);
+                if touched {
+                    e.session = trial;
+                }
+                touched
+            } else if force_solve || (b - self.solved).norm() >= max_step {
                 e.session.advance([b.x, b.y, b.z - h], self.t);
+                true
+            } else {
+                false
+            };
+            if advanced {
                 self.solved = b;
                 for event in e.session.take_events() {
                     self.events.push(ParticleEvent {
@@ -310,6 +337,13 @@ impl SimulatedAfm {
         self.axis_z.step(&mut s.z, self.target.z, noise.z);
         self.t += self.axis.servo_period();
         let b = self.base();
+        self.recent.push_back(b);
+        let step = self.setup.push.step;
+        while self.recent.len() > 1
+            && (self.recent.len() > 10_000 || (self.recent[1] - b).norm() >= step)
+        {
+            self.recent.pop_front();
+        }
         self.contact(b, false);
     }
 
@@ -446,6 +480,7 @@ impl SimulatedAfm {
         self.target = Vector3::new(request.centre[0], request.centre[1], self.target.z);
         let b = self.base();
         self.solved = b;
+        self.recent.clear();
         Ok(result)
     }
 }

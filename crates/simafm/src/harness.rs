@@ -121,10 +121,14 @@ where
             max: st.range_max,
         },
     );
-    let sensitivity = match spec.strategy {
-        Strategy::Force => nanopush_sim::force_sensitivity_of(setup),
-        Strategy::Height => -caps.lever_stiffness,
-    };
+    // Controller II's plant gain S = ∂F_meas/∂z_b within a push: −k, the law of MODEL.md §8.2
+    // as written ("raise the tip when the force is too high"). During the push the tip sticks
+    // on the particle, so a z step deflects the lever and F_meas answers at once with ≈ −k
+    // (−12 N/m measured on the simulated task, k = 16.9 N/m). The steady-sliding slope
+    // (`nanopush_sim::force_sensitivity_of`, +0.37 N/m) holds only after the tip has slipped
+    // to its steady position, hundreds of nm of travel later; a law on it moves z the wrong
+    // way within a tick and drove the force from 40 to 125 nN (session-3 trace).
+    let sensitivity = -caps.lever_stiffness;
     let mut push = PushSpec::from_setup(setup, spec.strategy, sensitivity);
     push.force_reference = nanopush_sim::force_reference_of(setup);
     let request = TaskRequest {

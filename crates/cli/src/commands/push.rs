@@ -190,7 +190,7 @@ pub fn write_task(
 }
 
 /// Writes a scan as `STEM.gwy` (Gwyddion, SI units) and `STEM.png` (colour map, scale bar,
-/// the detected particles circled).
+/// the detected particles circled, axes in stage coordinates, µm).
 fn write_scan(scan: &nanopush_instrument::Scan, stem: &Path, what: &str) -> anyhow::Result<()> {
     let m = &scan.map;
     super::image::write_gwy_map(&stem.with_extension("gwy"), m, &format!("Height ({what})"))?;
@@ -213,7 +213,8 @@ fn write_scan(scan: &nanopush_instrument::Scan, stem: &Path, what: &str) -> anyh
             .collect(),
         scale_bar: Some(nanopush_plot::MapFigure::scale_bar_length(m.xreal)),
     };
-    fig.save_png(&stem.with_extension("png"))?;
+    // axes in stage coordinates (the frame the report's positions use), not from the corner
+    fig.save_png_at(&stem.with_extension("png"), [m.xoff, m.yoff])?;
     Ok(())
 }
 

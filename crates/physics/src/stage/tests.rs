@@ -17,6 +17,7 @@ fn defaults() -> StageParams {
         resolution_model: ResolutionModel::Quantised,
         hysteresis_ratio: 1e-3,
         hysteresis_span: 10e-6,
+        hysteresis_model: HysteresisModel::Play,
         range_min: 0.0,
         range_max: 100e-6,
         position_noise: 0.0,
@@ -337,4 +338,66 @@ fn noise_equivalent_readings_are_not_rounded() {
     let mut s = StageAxisState::new(20e-6);
     let meas = m.step(&mut s, 20e-6, 3.3e-9);
     close(meas, 20e-6 + 3.3e-9, 1e-15);
+}
+
+/// The loop of sensor error e = x_meas − x_true traced by a triangle command of stroke
+/// `stroke` (m) around 50 µm with a 0.2 s period (slow against the 25 Hz servo), ideal
+/// resolution: (half the separation of its rising and falling branches where the true position
+/// crosses the centre, interpolated, over the last periods; the true stroke), m.
+fn loop_half_width(p: &StageParams, stroke: f64) -> (f64, f64) {
+    let m = StageAxisModel::from_params(&StageParams {
+        resolution: 0.0,
+        ..p.clone()
+    });
+    let (centre, amp) = (50e-6, 0.5 * stroke);
+    let period = 0.2;
+    let mut s = StageAxisState::new(centre);
+    let steps = (3.0 * period / m.servo_period()) as usize;
+    let (mut rising, mut falling) = (f64::NAN, f64::NAN);
+    let (mut x_lo, mut x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut e0) = (centre, 0.0);
+    for n in 0..steps {
+        let ph = (n as f64 * m.servo_period() / period).fract();
+        let up = if ph < 0.5 {
+            4.0 * ph - 1.0
+        } else {
+            3.0 - 4.0 * ph
+        };
+        let meas = m.step(&mut s, centre + amp * up, 0.0);
+        let (x, e) = (m.true_position(&s), meas - m.true_position(&s));
+        if 3 * n >= steps {
+            x_lo = x_lo.min(x);
+            x_hi = x_hi.max(x);
+            if (x0 - centre) * (x - centre) < 0.0 {
+                let at = e0 + (e - e0) * (centre - x0) / (x - x0);
+                if x > x0 { rising = at } else { falling = at }
+            }
+        }
+        (x0, e0) = (x, e);
+    }
+    (0.5 * (falling - rising).abs(), x_hi - x_lo)
+}
+
+/// The Prandtl–Ishlinskii sensor hysteresis separates its branches at the centre of every
+/// stroke s by η_h·s (half-width η_h·s/2, the closed form of `stage/hysteresis.rs`), equal to
+/// the single play's 2·b_h at the span X_span; the single play opens its full b_h = 5 nm
+/// already on a 20 nm stroke (backlash: its separation at the centre is min(2·b_h, s − 2·b_h)).
+/// Tolerance 15 %: the 32 plays make W(s) a staircase.
+#[test]
+fn prandtl_ishlinskii_loop_is_a_fixed_fraction_of_the_stroke() {
+    let pi = StageParams {
+        hysteresis_model: HysteresisModel::PrandtlIshlinskii,
+        ..defaults()
+    };
+    for stroke in [20e-9, 1e-6, 10e-6] {
+        let (w, s) = loop_half_width(&pi, stroke);
+        assert!((s - stroke).abs() < 0.1 * stroke, "true stroke {s:e} m");
+        let expected = 0.5 * 1e-3 * s;
+        assert!(
+            (w - expected).abs() < 0.15 * expected,
+            "stroke {stroke:e}: half-width {w:e} m, expected {expected:e} m"
+        );
+    }
+    let (play, _) = loop_half_width(&defaults(), 20e-9);
+    close(play, 5e-9, 0.05 * 5e-9);
 }
