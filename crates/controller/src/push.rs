@@ -331,6 +331,17 @@ pub fn push_with<I: Instrument>(
             }
             _ => {}
         }
+        if e.is_none()
+            && let Some(ie) = plateau_onset(&forces, s.threshold, s.force_noise)
+        {
+            // the force has stopped rising: the particle slides (its elastic stick phase is
+            // shorter than one step), so C is fixed now rather than after a confirmed peak,
+            // which on a fluctuating plateau can come many steps later while C moves on
+            let pe = positions[ie];
+            let st = (pe[0] - s.b[0]) * s.u[0] + (pe[1] - s.b[1]) * s.u[1];
+            e = Some((ie, pe, st));
+            end_s = s.distance + st;
+        }
         if matches!(s.z_control, ZControl::Force(_)) && z < s.z - s.slip_depth {
             let end = PushEnd::ContactLost {
                 d_m: positions[positions.len() - 1],
@@ -382,6 +393,30 @@ pub fn shear_onset(forces: &[f64], peak: usize, peak_force: f64, force_noise: f6
         .unwrap_or(peak)
 }
 
+/// The shearing point E of a push whose force stopped rising, as a sample index: when the
+/// latest force F_n is above `threshold` (N) and exceeds the one before by no more than the
+/// peak prominence p = max(3σ_F, 0.1·F_(n−1)) of MODEL.md §11.2 (σ_F = `force_noise`, N),
+/// E is [`shear_onset`] of the largest force so far; `None` while the force still rises by
+/// more than p per sample (the elastic stick phase) or is below the threshold.
+///
+/// Why: with the default set-up the stick phase lasts 5.5 nm of stage travel (seed (16)),
+/// half a 10 nm control step, so the force is on its sliding plateau from the first push
+/// sample, and a plateau has no peak until a fluctuation is confirmed. An elastic rise of a
+/// stuck particle (contact stiffness ~10 N/m) grows by ~100 nN per 10 nm step, far above p.
+pub fn plateau_onset(forces: &[f64], threshold: f64, force_noise: f64) -> Option<usize> {
+    let n = forces.len();
+    if n < 2 {
+        return None;
+    }
+    let (prev, last) = (forces[n - 2], forces[n - 1]);
+    let p = (3.0 * force_noise).max(0.1 * prev.abs());
+    if !(prev > threshold && last > threshold && last <= prev + p) {
+        return None;
+    }
+    let peak = (0..n).max_by(|&i, &j| forces[i].total_cmp(&forces[j]))?;
+    Some(shear_onset(forces, peak, forces[peak], force_noise))
+}
+
 /// max − min of `values` (their unit); `None` when empty.
 pub fn peak_to_peak(values: &[f64]) -> Option<f64> {
     if values.is_empty() {
@@ -394,7 +429,7 @@ pub fn peak_to_peak(values: &[f64]) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::shear_onset;
+    use super::{plateau_onset, shear_onset};
 
     /// A force that jumps to the sliding level (≈ 40 nN) in one step and then fluctuates by
     /// ±4 nN (stage stick–slip): the onset is the jump, not the later peak at 43 nN.
@@ -405,6 +440,18 @@ mod tests {
             .map(|x| x * 1e-9)
             .collect();
         assert_eq!(shear_onset(&f, 7, 43e-9, 0.3e-9), 1);
+    }
+
+    /// A force on its sliding plateau from the first sample (±2 nN) gives E at once, at the
+    /// first sample; an elastic rise (+20 nN per sample) gives none until it levels off.
+    #[test]
+    fn plateau_fixes_the_onset_and_a_rise_does_not() {
+        let nn = |v: &[f64]| v.iter().map(|x| x * 1e-9).collect::<Vec<f64>>();
+        assert_eq!(plateau_onset(&nn(&[40.0]), 3e-9, 0.3e-9), None);
+        assert_eq!(plateau_onset(&nn(&[40.0, 41.5]), 3e-9, 0.3e-9), Some(0));
+        assert_eq!(plateau_onset(&nn(&[20.0, 40.0, 60.0]), 3e-9, 0.3e-9), None);
+        assert_eq!(plateau_onset(&nn(&[20.0, 40.0, 60.0, 61.0]), 3e-9, 0.3e-9), Some(2));
+        assert_eq!(plateau_onset(&nn(&[1.0, 2.0]), 3e-9, 0.3e-9), None);
     }
 
     /// A smooth elastic rise F = k·s up to the peak at sample 10 (no noise): the onset is
