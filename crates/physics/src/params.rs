@@ -205,10 +205,20 @@ pub struct StageParams {
     /// Sensor resolution q_z of the z axis, m (0.1 nm, [choice]: a capacitive z sensor; with
     /// q_z = 10 nm a 16.9 N/m lever would see 169 nN force steps).
     pub z_resolution: f64,
+    /// What the resolution q (and q_z) means (MODEL.md §4.3): `quantised` (the sensor reads
+    /// q·round(x/q) and the integrator holds in a dead band |e| < q/2) or `noise_equivalent`
+    /// (an analogue sensor, e.g. capacitive, whose resolution is its noise floor: white noise
+    /// of the quantiser's variance q²/12 is added to the reading, no rounding, no dead band).
+    pub resolution_model: ResolutionModel,
     /// Hysteresis as a fraction η_h of the span, dimensionless (0.001).
     pub hysteresis_ratio: f64,
     /// Reference span X_span for the hysteresis play, m (10 µm).
     pub hysteresis_span: f64,
+    /// Form of the sensor hysteresis (MODEL.md §4.3): `play` (one play operator of half-width
+    /// b_h = η_h·X_span/2: a 2·b_h dead zone after every reversal, i.e. backlash) or
+    /// `prandtl_ishlinskii` (plays with half-widths log-spaced from 0.1 nm to X_span/2: a loop
+    /// of width η_h·s for every stroke s, equal to the play's at s = X_span).
+    pub hysteresis_model: HysteresisModel,
     /// Lower end of the travel range of every axis, m (0).
     pub range_min: f64,
     /// Upper end of the travel range of every axis, m (100 µm).
@@ -684,6 +694,18 @@ option_enum!(
         FixedHeight
     }
 );
+option_enum!(
+    /// What the stage's position resolution q is (MODEL.md §4.3).
+    ResolutionModel {
+        /// A digital sensor: readings are multiples of q and the servo holds its integrator
+        /// while |x_cmd − x_meas| < q/2, so the stage moves in move–hold steps.
+        Quantised,
+        /// An analogue sensor whose resolution is its noise floor: white noise of standard
+        /// deviation q/√12 on the reading, no rounding and no dead band, so the stage moves
+        /// smoothly.
+        NoiseEquivalent
+    }
+);
 
 impl TipParams {
     /// Cone half-angle α, rad.
@@ -724,3 +746,13 @@ impl SampleParams {
         self.tilt_y_deg.to_radians()
     }
 }
+option_enum!(
+    /// Form of the stage sensor's hysteresis (MODEL.md §4.3).
+    HysteresisModel {
+        /// One play operator of half-width b_h = η_h·X_span/2 (backlash: a dead zone of 2·b_h
+        /// after every reversal).
+        Play,
+        /// A Prandtl–Ishlinskii sum of plays whose loop is η_h of every stroke.
+        PrandtlIshlinskii
+    }
+);

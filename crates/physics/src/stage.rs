@@ -1,8 +1,10 @@
 //! The closed-loop piezo stage, one axis at a time (MODEL.md §4, seed (12)).
 //!
 //! Each axis is a second-order plant ẍ + 2ζω·ẋ + ω²·x = ω²·u driven by a discrete servo of
-//! period T_sv, with the imperfections of MODEL.md §4.3: sensor resolution q, a play-operator
-//! hysteresis of half-width b_h in the position sensor, sensor noise, a drift of the true
+//! period T_sv, with the imperfections of MODEL.md §4.3: sensor resolution q (a quantiser or a
+//! noise floor, `stage.resolution_model`), a hysteresis in the position sensor (one play of
+//! half-width b_h, or a Prandtl–Ishlinskii operator whose loop is η_h of every stroke,
+//! `stage.hysteresis_model`), sensor noise, a drift of the true
 //! tip–substrate position that the servo cannot see, and logarithmic creep in open loop.
 //!
 //! The model is deterministic and does no I/O: noise samples are passed in by the caller
@@ -15,10 +17,12 @@
 //! x_meas(t_k + T_sv) with the noise sample n. The returned value is that new measurement.
 
 mod creep;
+mod hysteresis;
 mod plant;
 
-use crate::params::{ServoLaw, StageLoop, StageParams};
+use crate::params::{HysteresisModel, ResolutionModel, ServoLaw, StageLoop, StageParams};
 use creep::{CreepKernel, CreepModes};
+use hysteresis::{PLAYS, PrandtlIshlinskii};
 use nalgebra::Vector3;
 use plant::ZohPlant;
 use std::f64::consts::PI;
@@ -42,8 +46,12 @@ pub struct StageAxisModel {
     loop_mode: StageLoop,
     /// Sensor resolution q (0: none), m.
     resolution: f64,
+    /// What q means: a quantiser with a dead band, or a noise floor.
+    resolution_model: ResolutionModel,
     /// Play half-width b_h = η_h·X_span/2, m.
     play_half_width: f64,
+    /// The sensor hysteresis: one play of half-width b_h, or the Prandtl–Ishlinskii operator.
+    hysteresis: Hysteresis,
     /// Travel range [min, max] of the actuator command, m.
     range: (f64, f64),
     /// Drift velocity v_d of the true tip–substrate position, m/s.
@@ -52,6 +60,13 @@ pub struct StageAxisModel {
     creep_coefficient: f64,
     plant: ZohPlant,
     creep: CreepKernel,
+}
+
+/// The sensor hysteresis of `stage.hysteresis_model`.
+#[derive(Debug, Clone, PartialEq)]
+enum Hysteresis {
+    Play,
+    PrandtlIshlinskii(PrandtlIshlinskii),
 }
 
 /// The evolving state of one stage axis. Build it at rest with [`StageAxisState::new`].
@@ -79,6 +94,8 @@ pub struct StageAxisState {
     pub creep_origin: f64,
     /// Open loop: the creep filter modes, m.
     creep_modes: CreepModes,
+    /// `prandtl_ishlinskii` hysteresis: the outputs of its plays, m.
+    plays: [f64; PLAYS],
 }
 
 impl StageAxisState {
@@ -96,6 +113,7 @@ impl StageAxisState {
             measured_previous: x0,
             creep_origin: x0,
             creep_modes: [0.0; _],
+            plays: [x0; PLAYS],
         }
     }
 }
@@ -120,7 +138,14 @@ impl StageAxisModel {
             derivative_gain,
             loop_mode: p.loop_mode,
             resolution: p.resolution,
+            resolution_model: p.resolution_model,
             play_half_width: 0.5 * p.hysteresis_ratio * p.hysteresis_span,
+            hysteresis: match p.hysteresis_model {
+                HysteresisModel::Play => Hysteresis::Play,
+                HysteresisModel::PrandtlIshlinskii => Hysteresis::PrandtlIshlinskii(
+                    PrandtlIshlinskii::new(p.hysteresis_ratio, p.hysteresis_span),
+                ),
+            },
             range: (p.range_min, p.range_max),
             drift_velocity: p.drift_velocity,
             creep_coefficient: p.creep_coefficient,
@@ -144,18 +169,49 @@ impl StageAxisModel {
         self.resolution
     }
 
+    /// What the resolution q means (`stage.resolution_model`).
+    pub fn resolution_model(&self) -> ResolutionModel {
+        self.resolution_model
+    }
+
+    /// Standard deviation of the white noise the caller must add to each sensor reading, m:
+    /// σ = σ_pos with a quantised sensor, and σ = √(σ_pos² + q²/12) with a noise-equivalent
+    /// one, where q²/12 is the variance of the rounding error of a quantiser of step q fed a
+    /// signal that varies over many steps (Widrow & Kollár, *Quantization Noise*, 2008, ch. 4).
+    ///
+    /// Why "noise equivalent": the seed's stage is a closed-loop piezo stage with "10 nm
+    /// resolution" (MODEL.md §12.2). Its position sensor (capacitive or strain gauge) is
+    /// analogue; its resolution is the noise floor of the reading, and the servo acts on every
+    /// fluctuation, so the stage moves smoothly with a small position jitter. Modelling it as a
+    /// quantiser with a dead band instead makes the stage advance in move–hold jerks of q at
+    /// every 10 ms set-point step, and the particle re-sticks at every hold (stick–slip the
+    /// seed did not see). The same variance keeps the information per reading equal in both
+    /// models; only the nonlinearity differs. `position_noise` is σ_pos, m.
+    pub fn reading_noise(&self, position_noise: f64) -> f64 {
+        match self.resolution_model {
+            ResolutionModel::Quantised => position_noise,
+            ResolutionModel::NoiseEquivalent => {
+                (position_noise.powi(2) + self.resolution.powi(2) / 12.0).sqrt()
+            }
+        }
+    }
+
     /// Advances the axis by one servo period T_sv and returns the new measurement
-    /// x_meas = q·round((x + e_h + n)/q), m (no rounding when q = 0).
+    /// x_meas = q·round((x + e_h + n)/q), m (no rounding when q = 0 or with
+    /// `resolution_model = noise_equivalent`, where x_meas = x + e_h + n and n carries the
+    /// resolution noise, see [`Self::reading_noise`]).
     ///
     /// Closed loop (MODEL.md §4.2), with e = x_cmd − x_meas: the integrator
-    /// I ← I + κ_I·T_sv·e except in the dead band |e| < q/2, and
+    /// I ← I + κ_I·T_sv·e except in the dead band |e| < q/2 (quantised sensor only), and
     /// u = I + K_P·e − K_D·(x_meas − x_meas,prev)/T_sv (P and D only with `servo = pid`; D acts
     /// on the measurement). u is clamped to the travel range, and the integrator does not wind
     /// further while u is saturated in the direction of e (conditional-integration anti-windup).
     /// Open loop (MODEL.md §4.3): u = x_cmd + γ_c·Σ_j Δ_j·log10(1 + (t − t_j)/t_c), the creep of
     /// every command change Δ_j since the state was created, superposed.
-    /// The plant is then integrated exactly with u held (zero-order hold), the play operator
-    /// p ← min(x + b_h, max(x − b_h, p)) is updated, and the drift offset grows by v_d·T_sv.
+    /// The plant is then integrated exactly with u held (zero-order hold), the sensor
+    /// hysteresis is updated (`play`: the single play operator below; `prandtl_ishlinskii`:
+    /// the weighted plays of `stage/hysteresis.rs`, a loop of η_h of every stroke; `play`:
+    /// p ← min(x + b_h, max(x − b_h, p))), and the drift offset grows by v_d·T_sv.
     ///
     /// `x_cmd` is the commanded position, m; `position_noise_sample` the sensor noise n for this
     /// sample, m (0 for reference runs). Sources: seed (12) and its closed-loop stage; MODEL.md
@@ -172,7 +228,7 @@ impl StageAxisModel {
                 let e = x_cmd - state.measured;
                 let rate = (state.measured - state.measured_previous) / self.period;
                 let pd = self.proportional_gain * e - self.derivative_gain * rate;
-                if e.abs() >= 0.5 * self.resolution {
+                if e.abs() >= 0.5 * self.dead_band() {
                     let next = state.integrator + self.integral_gain * self.period * e;
                     let winding = (next + pd > hi && e > 0.0) || (next + pd < lo && e < 0.0);
                     if !winding {
@@ -194,17 +250,33 @@ impl StageAxisModel {
                 .advance(state.position, state.velocity, state.command);
         state.time += self.period;
         state.drift += drift * self.period;
-        let b = self.play_half_width;
-        state.play = (state.position + b).min((state.position - b).max(state.play));
+        state.play = match &self.hysteresis {
+            Hysteresis::Play => {
+                let b = self.play_half_width;
+                (state.position + b).min((state.position - b).max(state.play))
+            }
+            Hysteresis::PrandtlIshlinskii(pi) => {
+                state.position + pi.update(&mut state.plays, state.position)
+            }
+        };
         state.measured_previous = state.measured;
         state.measured = self.quantise(state.play + noise);
         state.measured
     }
 
-    /// q·round(x/q), m; the identity when q = 0.
+    /// q·round(x/q), m; the identity when q = 0 or the sensor is noise-equivalent.
     fn quantise(&self, x: f64) -> f64 {
-        let q = self.resolution;
+        let q = self.dead_band();
         if q > 0.0 { q * (x / q).round() } else { x }
+    }
+
+    /// The step of the reading and the width of the servo's dead band, m: q for a quantised
+    /// sensor, 0 for a noise-equivalent one.
+    fn dead_band(&self) -> f64 {
+        match self.resolution_model {
+            ResolutionModel::Quantised => self.resolution,
+            ResolutionModel::NoiseEquivalent => 0.0,
+        }
     }
 
     /// Advances the bare plant (x, ẋ) by one servo period with the command u held, exactly

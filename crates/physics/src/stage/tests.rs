@@ -14,8 +14,10 @@ fn defaults() -> StageParams {
         loop_mode: StageLoop::Closed,
         resolution: 10e-9,
         z_resolution: 10e-9,
+        resolution_model: ResolutionModel::Quantised,
         hysteresis_ratio: 1e-3,
         hysteresis_span: 10e-6,
+        hysteresis_model: HysteresisModel::Play,
         range_min: 0.0,
         range_max: 100e-6,
         position_noise: 0.0,
@@ -256,4 +258,146 @@ fn pid_converges_and_saturates_without_windup() {
         m.step(&mut s, 60e-6, 0.0);
     }
     close(m.true_position(&s), 60e-6, 1e-15);
+}
+
+/// The true-position speeds of a stage following the controllers' set-point staircase (Δs =
+/// 10 nm held for T_c = 10 ms, 1 µm/s on average, MODEL.md §8), over 1 ms windows once the
+/// motion is periodic: (slowest, fastest), m/s.
+fn staircase_speeds(p: &StageParams) -> (f64, f64) {
+    let m = StageAxisModel::from_params(p);
+    let (step, hold, window) = (10e-9, 100usize, 10usize);
+    let mut s = StageAxisState::new(20e-6);
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    let mut cmd = 20e-6;
+    let mut last = m.true_position(&s);
+    for n in 0..(200 * hold) {
+        if n % hold == 0 {
+            cmd += step;
+        }
+        m.step(&mut s, cmd, 0.0);
+        if (n + 1) % window == 0 {
+            let x = m.true_position(&s);
+            if n > 100 * hold {
+                let v = (x - last) / (window as f64 * m.servo_period());
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+            last = x;
+        }
+    }
+    (lo, hi)
+}
+
+/// Regression for the session-3 finding (MODEL.md §4.3): a quantised sensor with the dead
+/// band stops the stage for part of every set-point step (move–hold; the integrator's holds
+/// ring the 500 Hz resonance, so in some 1 ms windows it even runs backwards at ~1 µm/s),
+/// while a noise-equivalent
+/// (analogue) sensor lets the integral loop follow the staircase as the first-order lag it is
+/// (time constant τ = 1/κ_I): after each step of Δ the speed decays as Δ/τ·e^(−t/τ) from
+/// v_max = (Δ/τ)/(1 − e^(−T/τ)) to v_min = (Δ/τ)/(e^(T/τ) − 1): 1.98 and 0.41 µm/s for
+/// Δ = 10 nm, T = 10 ms, τ = 6.37 ms. The 1 ms windows average over the 500 Hz resonance and
+/// smooth the peaks (≈ 10 %).
+#[test]
+fn noise_equivalent_sensor_moves_smoothly_where_the_quantised_one_holds() {
+    let no_play = StageParams {
+        hysteresis_ratio: 0.0,
+        ..defaults()
+    };
+    let (q_lo, _) = staircase_speeds(&no_play);
+    assert!(q_lo < 0.1e-6, "quantised: slowest window {q_lo:e} m/s");
+    let smooth = StageParams {
+        resolution_model: ResolutionModel::NoiseEquivalent,
+        ..no_play
+    };
+    let (lo, hi) = staircase_speeds(&smooth);
+    let (delta, t, tau): (f64, f64, f64) = (10e-9, 10e-3, 1.0 / 157.08);
+    let v_max = delta / tau / (1.0 - (-t / tau).exp());
+    let v_min = delta / tau / ((t / tau).exp() - 1.0);
+    close(lo, v_min, 0.15 * v_min);
+    close(hi, v_max, 0.15 * v_max);
+}
+
+/// A noise-equivalent sensor is never rounded, and the noise it asks for is the quantiser's
+/// rms q/√12 added in quadrature to σ_pos.
+#[test]
+fn noise_equivalent_readings_are_not_rounded() {
+    let p = StageParams {
+        resolution_model: ResolutionModel::NoiseEquivalent,
+        hysteresis_ratio: 0.0,
+        ..defaults()
+    };
+    let m = StageAxisModel::from_params(&p);
+    close(m.reading_noise(0.0), 10e-9 / 12f64.sqrt(), 1e-20);
+    close(
+        m.reading_noise(1e-9),
+        (1e-18 + 1e-16 / 12.0f64).sqrt(),
+        1e-20,
+    );
+    let q = StageAxisModel::from_params(&defaults());
+    assert_eq!(q.reading_noise(1e-9), 1e-9);
+    let mut s = StageAxisState::new(20e-6);
+    let meas = m.step(&mut s, 20e-6, 3.3e-9);
+    close(meas, 20e-6 + 3.3e-9, 1e-15);
+}
+
+/// The loop of sensor error e = x_meas − x_true traced by a triangle command of stroke
+/// `stroke` (m) around 50 µm with a 0.2 s period (slow against the 25 Hz servo), ideal
+/// resolution: (half the separation of its rising and falling branches where the true position
+/// crosses the centre, interpolated, over the last periods; the true stroke), m.
+fn loop_half_width(p: &StageParams, stroke: f64) -> (f64, f64) {
+    let m = StageAxisModel::from_params(&StageParams {
+        resolution: 0.0,
+        ..p.clone()
+    });
+    let (centre, amp) = (50e-6, 0.5 * stroke);
+    let period = 0.2;
+    let mut s = StageAxisState::new(centre);
+    let steps = (3.0 * period / m.servo_period()) as usize;
+    let (mut rising, mut falling) = (f64::NAN, f64::NAN);
+    let (mut x_lo, mut x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut e0) = (centre, 0.0);
+    for n in 0..steps {
+        let ph = (n as f64 * m.servo_period() / period).fract();
+        let up = if ph < 0.5 {
+            4.0 * ph - 1.0
+        } else {
+            3.0 - 4.0 * ph
+        };
+        let meas = m.step(&mut s, centre + amp * up, 0.0);
+        let (x, e) = (m.true_position(&s), meas - m.true_position(&s));
+        if 3 * n >= steps {
+            x_lo = x_lo.min(x);
+            x_hi = x_hi.max(x);
+            if (x0 - centre) * (x - centre) < 0.0 {
+                let at = e0 + (e - e0) * (centre - x0) / (x - x0);
+                if x > x0 { rising = at } else { falling = at }
+            }
+        }
+        (x0, e0) = (x, e);
+    }
+    (0.5 * (falling - rising).abs(), x_hi - x_lo)
+}
+
+/// The Prandtl–Ishlinskii sensor hysteresis separates its branches at the centre of every
+/// stroke s by η_h·s (half-width η_h·s/2, the closed form of `stage/hysteresis.rs`), equal to
+/// the single play's 2·b_h at the span X_span; the single play opens its full b_h = 5 nm
+/// already on a 20 nm stroke (backlash: its separation at the centre is min(2·b_h, s − 2·b_h)).
+/// Tolerance 15 %: the 32 plays make W(s) a staircase.
+#[test]
+fn prandtl_ishlinskii_loop_is_a_fixed_fraction_of_the_stroke() {
+    let pi = StageParams {
+        hysteresis_model: HysteresisModel::PrandtlIshlinskii,
+        ..defaults()
+    };
+    for stroke in [20e-9, 1e-6, 10e-6] {
+        let (w, s) = loop_half_width(&pi, stroke);
+        assert!((s - stroke).abs() < 0.1 * stroke, "true stroke {s:e} m");
+        let expected = 0.5 * 1e-3 * s;
+        assert!(
+            (w - expected).abs() < 0.15 * expected,
+            "stroke {stroke:e}: half-width {w:e} m, expected {expected:e} m"
+        );
+    }
+    let (play, _) = loop_half_width(&defaults(), 20e-9);
+    close(play, 5e-9, 0.05 * 5e-9);
 }
