@@ -3,6 +3,8 @@
 mod cap_fit;
 mod segment;
 
+use rayon::prelude::*;
+
 use crate::height_map::HeightMap;
 use crate::level::{median, select_background};
 use crate::morphology::erode;
@@ -125,18 +127,12 @@ pub fn detect(map: &HeightMap, options: &DetectOptions) -> Vec<Particle> {
     }
     let h_th = (NOISE_FACTOR * sigma).max(PEAK_FRACTION * h_max);
     let mask: Vec<bool> = h.iter().map(|&v| v > h_th).collect();
-    let (labels, count) = match options.segmentation {
+    let mut grains = match options.segmentation {
         Segmentation::Threshold => segment::components(&mask, xres, yres),
         Segmentation::Watershed => {
             segment::watershed(&h, &mask, xres, yres, (dx, dy), options.min_radius)
         }
     };
-    let mut grains: Vec<Vec<usize>> = vec![Vec::new(); count];
-    for (k, &l) in labels.iter().enumerate() {
-        if l > 0 {
-            grains[l - 1].push(k);
-        }
-    }
     let eroded = options
         .tip
         .map(|tip| erode(&map.with_data(h.clone()), &tip).data);
@@ -144,8 +140,7 @@ pub fn detect(map: &HeightMap, options: &DetectOptions) -> Vec<Particle> {
     let disc_diameter = |n: usize| 2.0 * (n as f64 * dx * dy / std::f64::consts::PI).sqrt();
     grains.sort_by_key(|g| g.first().copied());
     grains
-        .iter()
-        .filter(|g| !g.is_empty())
+        .par_iter()
         .filter_map(|grain| {
             let (x, y, height) = match options.centre {
                 CentreMethod::CapFit => {
@@ -216,9 +211,10 @@ pub fn combine_trace_retrace(trace: &[Particle], retrace: &[Particle]) -> Vec<Pa
 }
 
 /// Largest number of pixels the background statistics are taken from; larger maps are
-/// subsampled with a fixed stride (the median's standard error is then ≈ 1.25·σ/√n, below
-/// 0.003·σ, negligible against the 10·σ threshold).
-const BACKGROUND_SAMPLES: usize = 1 << 18;
+/// subsampled with a fixed stride. The median's standard error is then ≈ 1.25·σ/√n, below
+/// 0.005·σ (1.5 pm at σ = 0.3 nm), negligible against the 10·σ threshold and the 0.2-pixel
+/// centre accuracy; 2¹⁶ samples (a 256 × 256 map) take a quarter of the time of 2¹⁸.
+const BACKGROUND_SAMPLES: usize = 1 << 16;
 
 /// Median and MAD of the background (values ≤ median + 3·MAD, three rounds), m, from at
 /// most [`BACKGROUND_SAMPLES`] pixels taken at a fixed stride.

@@ -125,9 +125,19 @@ fn normal_equations(
         }
         let w = w2.sqrt();
         let r = z - p[2] - w;
-        let j = Vector4::new(-(x - p[0]) / w, -(y - p[1]) / w, -1.0, -p[3] / w);
-        jtj += j * j.transpose();
-        jtr += j * r;
+        let j = [-(x - p[0]) / w, -(y - p[1]) / w, -1.0, -p[3] / w];
+        // JᵀJ is symmetric: accumulate the upper triangle, mirror it below
+        for a in 0..4 {
+            for b in a..4 {
+                jtj[(a, b)] += j[a] * j[b];
+            }
+            jtr[a] += j[a] * r;
+        }
+    }
+    for a in 1..4 {
+        for b in 0..a {
+            jtj[(a, b)] = jtj[(b, a)];
+        }
     }
     Some((jtj, jtr))
 }
