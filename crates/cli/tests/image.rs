@@ -171,3 +171,46 @@ fn json_summary_and_bad_input() {
         "{err}"
     );
 }
+
+#[test]
+fn approach_curve_solves_periodic_orbits_unless_told_to_settle() {
+    let read = |dir: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("approach.json")).unwrap()).unwrap()
+    };
+    let shot = temp_dir("approach-shoot");
+    let o = nanopush(&[
+        "approach-curve",
+        "--step-nm",
+        "5",
+        "--out",
+        shot.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("periodic orbits by shooting"), "{stdout}");
+    assert!(shot.join("approach.csv").exists());
+    let j = read(&shot);
+    let points = 2 * 30 + 1;
+    assert!(
+        j["stats"]["shooting_points"].as_u64().unwrap() > points / 2,
+        "{j}"
+    );
+    let d_sp = j["landmarks"]["setpoint_separation"].as_f64().unwrap();
+    assert!((d_sp - 90e-9).abs() < 5e-9, "{d_sp}");
+    // --settle: MODEL.md §9.2 as written, no shooting
+    let settled = temp_dir("approach-settle");
+    let o = nanopush(&[
+        "approach-curve",
+        "--step-nm",
+        "5",
+        "--settle",
+        "--cycles",
+        "20",
+        "--out",
+        settled.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j = read(&settled);
+    assert_eq!(j["stats"]["shooting_points"].as_u64(), Some(0), "{j}");
+    assert_eq!(j["stats"]["cycles"].as_u64(), Some(points * 40), "{j}");
+}

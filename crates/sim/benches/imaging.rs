@@ -1,12 +1,15 @@
 //! A simulated 512 × 512 tapping-mode image (trace and retrace; 2.56 µm, 5 nm/px) of 25
 //! particles (R = 121 nm) with the default imaging settings (4× oversampled dilation, 0.1 ms
-//! feedback, 10 ms dwell, 0.3 nm noise). The one-off amplitude–distance lookup it uses is timed
-//! once and printed (`work lookup:`), not benchmarked.
+//! feedback, 10 ms dwell, 0.3 nm noise). The one-off amplitude–distance lookup it uses
+//! (default curve, periodic orbits by shooting) is benchmarked separately; the MODEL.md §9.2
+//! reference (5·Q settling cycles per point) is timed once and printed (`work settled
+//! lookup:`).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nanopush_scenario::ScenarioBuilder;
 use nanopush_sim::sample::{Grid, Sample, SampleParticle};
 use nanopush_sim::scan::{AmplitudeLookup, ScanRequest, scan_with};
+use nanopush_sim::tapping::{Settling, TappingParams, approach_curve};
 
 fn bench(c: &mut Criterion) {
     let nm = 1e-9;
@@ -29,11 +32,17 @@ fn bench(c: &mut Criterion) {
         dwell: setup.imaging.dwell,
     };
     let start = std::time::Instant::now();
-    let lookup = AmplitudeLookup::from_setup(&setup).expect("curve");
+    let settled = TappingParams {
+        settling: Settling::Cycles,
+        ..TappingParams::model_defaults()
+    };
+    let reference = approach_curve(&setup, &settled).expect("curve");
     eprintln!(
-        "work lookup: default amplitude-distance curve in {:.2} s (once per set-up)",
-        start.elapsed().as_secs_f64()
+        "work settled lookup: default curve settled point by point in {:.2} s, {:?}",
+        start.elapsed().as_secs_f64(),
+        reference.stats
     );
+    let lookup = AmplitudeLookup::from_setup(&setup).expect("curve");
     let once = scan_with(&setup, &sample, &request, &lookup, 1).expect("scan");
     eprintln!(
         "work 512x512: {:?}, scan time {} s",
@@ -41,6 +50,10 @@ fn bench(c: &mut Criterion) {
     );
     let mut group = c.benchmark_group("imaging");
     group.sample_size(10);
+    group.bench_function(
+        "amplitude-distance lookup, default curve (1201 points)",
+        |b| b.iter(|| AmplitudeLookup::from_setup(&setup).expect("curve")),
+    );
     group.bench_function("scan 512x512, 5 nm/px, 25 particles", |b| {
         b.iter(|| scan_with(&setup, &sample, &request, &lookup, 1).expect("scan"))
     });

@@ -236,8 +236,18 @@ impl AmplitudeLookup {
     }
 
     /// Computes the curve of the scenario (`imaging.free_amplitude`, `curve_step`,
-    /// `curve_settle_cycles`; MODEL.md §9.2) and its lookup.
+    /// `curve_settle_cycles`; MODEL.md §9.2; the periodic orbits by shooting,
+    /// [`tapping::Settling::Shooting`]) and its lookup.
     pub fn from_setup(setup: &Setup) -> Result<Self, ScanError> {
+        Self::from_setup_with_progress(setup, &mut |_, _| {})
+    }
+
+    /// [`Self::from_setup`], calling `progress(done, total)` after each curve point (see
+    /// [`tapping::approach_curve_with_progress`]).
+    pub fn from_setup_with_progress(
+        setup: &Setup,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<Self, ScanError> {
         let im = &setup.imaging;
         let params = TappingParams {
             free_amplitude: im.free_amplitude,
@@ -246,7 +256,7 @@ impl AmplitudeLookup {
             settle_cycles: Some(im.curve_settle_cycles),
             ..TappingParams::model_defaults()
         };
-        let curve = tapping::approach_curve(setup, &params)?;
+        let curve = tapping::approach_curve_with_progress(setup, &params, progress)?;
         Self::from_curve(&curve, im.setpoint_ratio)
     }
 

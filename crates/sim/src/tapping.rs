@@ -16,6 +16,17 @@
 //! the first harmonic is locked in over 20 cycles: amplitude A, phase lag φ (z ≈ A·cos(ω_d·t − φ),
 //! φ = π/2 free at resonance), the peak repulsive force and the mean force.
 //!
+//! **Steady state** ([`Settling`]). MODEL.md §9.2 settles each point for 5·Q cycles
+//! ([`Settling::Cycles`], the reference: 520 cycles per point, ~10 s per default curve). The
+//! default [`Settling::Shooting`] solves for the periodic orbit instead: Newton on the
+//! one-period map from the previous point's orbit ([`steady_point`]), accepted when
+//! converged to 10⁻⁷·A₀ and stable (Floquet multipliers inside the unit circle), then
+//! locked in over one period; ~4–7 periods per point, ~20× less work. A point where it
+//! fails falls back to settling. The two agree to 10⁻⁴·A₀ wherever A ≥ 0.1·A₀ (tested);
+//! at the sticking transition the lever has coexisting stable oscillations (both persist
+//! over 3000 further cycles), and a settled 1 nm jump of d may land on the other one, while
+//! the shooting follows the orbit it came from (the quasi-static approach).
+//!
 //! Integrator: Dormand–Prince 5(4) (`ode_solvers`) in nm and µs. The tip–sample contact is only
 //! ~50× stiffer than the lever (√50 ≈ 7·ω₀), so the problem is not stiff. The bridge flag is a
 //! hybrid state: its switches (form at D ≤ 2e_f, break at D > max(d_b, 2e_f)) are located on the
@@ -80,11 +91,27 @@ pub struct TappingParams {
     pub lockin_cycles: u32,
     /// Integrator relative tolerance.
     pub tolerance: f64,
+    /// How each point reaches its steady oscillation.
+    pub settling: Settling,
+}
+
+/// How a grid point reaches its steady oscillation (MODEL.md §9.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Settling {
+    /// Integrate the settling cycles from the previous point's final state, then lock in
+    /// over `lockin_cycles` (MODEL.md §9.2 as written; the reference).
+    Cycles,
+    /// Solve for the periodic orbit: Newton shooting on the one-period map from the previous
+    /// point's orbit ([`steady_point`]); lock in over one period of it. Falls back to
+    /// `Cycles` at a point where the shooting does not converge to a stable orbit.
+    Shooting,
 }
 
 impl TappingParams {
     /// The MODEL.md §9.2 / §12.1 values: A₀ = 100 nm, r_sp = 0.9, drive at f₀, 0.5 nm grid to
-    /// 1.5·A₀, 5·Q settling cycles, 20 lock-in cycles, tolerance 10⁻⁸.
+    /// 1.5·A₀, 5·Q settling cycles, 20 lock-in cycles, tolerance 10⁻⁸; the periodic orbit by
+    /// shooting ([`Settling::Shooting`]).
     pub fn model_defaults() -> Self {
         Self {
             free_amplitude: FREE_AMPLITUDE,
@@ -95,6 +122,7 @@ impl TappingParams {
             settle_cycles: None,
             lockin_cycles: LOCKIN_CYCLES,
             tolerance: TOLERANCE,
+            settling: Settling::Shooting,
         }
     }
 
@@ -357,6 +385,10 @@ pub struct TappingStats {
     pub bridge_switches: u64,
     /// Drive cycles integrated.
     pub cycles: u64,
+    /// Points whose periodic orbit was found by shooting.
+    pub shooting_points: u64,
+    /// Points that fell back to settling cycles (shooting did not converge to a stable orbit).
+    pub fallback_points: u64,
 }
 
 impl TappingStats {
@@ -365,6 +397,8 @@ impl TappingStats {
         self.rejected += o.rejected;
         self.bridge_switches += o.bridge_switches;
         self.cycles += o.cycles;
+        self.shooting_points += o.shooting_points;
+        self.fallback_points += o.fallback_points;
     }
 }
 
@@ -685,6 +719,19 @@ pub fn run_point(
     tolerance: f64,
     free_amplitude: f64,
 ) -> Result<(CurvePoint, TappingStats), TappingError> {
+    check_point(lockin, tolerance)?;
+    let model = Scaled::new(osc, ts);
+    let atol = tolerance * free_amplitude / NM;
+    let mut stats = TappingStats::default();
+    run_cycles(&model, d, state, settle, tolerance, atol, None, &mut stats)?;
+    let point = lock_in(
+        &model, d, branch, state, lockin, tolerance, atol, &mut stats,
+    )?;
+    Ok((point, stats))
+}
+
+/// Checks the lock-in window and the tolerance of a point.
+fn check_point(lockin: u32, tolerance: f64) -> Result<(), TappingError> {
     if lockin == 0 {
         return Err(TappingError::Parameter {
             name: "lockin_cycles",
@@ -699,36 +746,198 @@ pub fn run_point(
             allowed: "0 < tolerance < 1e-2",
         });
     }
-    let model = Scaled::new(osc, ts);
-    let atol = tolerance * free_amplitude / NM;
-    let mut stats = TappingStats::default();
-    run_cycles(&model, d, state, settle, tolerance, atol, None, &mut stats)?;
+    Ok(())
+}
+
+/// Integrates `cycles` drive cycles from `state` at rest separation `d` (m) with the lock-in
+/// integrals (see [`run_point`]) and returns the point; `state` is left at the end.
+#[allow(clippy::too_many_arguments)]
+fn lock_in(
+    model: &Scaled,
+    d: f64,
+    branch: Branch,
+    state: &mut LeverState,
+    cycles: u32,
+    tolerance: f64,
+    atol: f64,
+    stats: &mut TappingStats,
+) -> Result<CurvePoint, TappingError> {
     let mut lock = LockIn {
         peak: f64::NEG_INFINITY,
         ..LockIn::default()
     };
     run_cycles(
-        &model,
+        model,
         d,
         state,
-        lockin,
+        cycles,
         tolerance,
         atol,
         Some(&mut lock),
-        &mut stats,
+        stats,
     )?;
-    let window = f64::from(lockin) * 2.0 * std::f64::consts::PI / model.omega;
+    let window = f64::from(cycles) * 2.0 * std::f64::consts::PI / model.omega;
     let x = 2.0 * lock.cos / window;
     let y = 2.0 * lock.sin / window;
-    let point = CurvePoint {
+    Ok(CurvePoint {
         separation: d,
         branch,
         amplitude: x.hypot(y) * NM,
         phase: y.atan2(x),
         peak_force: lock.peak.max(0.0),
         mean_force: lock.force / window,
-    };
+    })
+}
+
+/// Shooting converges when one period changes the state by less than this, in units of A₀
+/// (deflection) and A₀·ω_d (velocity).
+pub const SHOOTING_TOLERANCE: f64 = 1e-7;
+/// Newton iterations of the shooting before falling back to settling cycles.
+pub const SHOOTING_ITERATIONS: u32 = 12;
+/// Finite-difference step of the period map's Jacobian, in the units of
+/// [`SHOOTING_TOLERANCE`].
+const SHOOTING_STEP: f64 = 1e-5;
+/// Largest Newton step, in the units of [`SHOOTING_TOLERANCE`].
+const SHOOTING_MAX_STEP: f64 = 0.5;
+/// Cycles settled between shooting attempts when one fails.
+pub const SHOOTING_RETRY_CYCLES: u32 = 25;
+
+/// The steady oscillation at rest separation `d` (m) by shooting: the state x at drive phase
+/// 0 with P(x) = x, P the one-period map (the lever ODE of [`run_point`] integrated over
+/// 2π/ω_d), starting from `state` (the previous point's orbit: continuation).
+///
+/// Newton on r(x) = P(x) − x in the scaled state (z/A₀, ż/(A₀·ω_d)): x ← x − (J − I)⁻¹·r,
+/// J = ∂P/∂x by forward differences (step 10⁻⁵), the step capped at 0.5; the bridge flag
+/// is taken from the end of the period. Converged when |r| < 10⁻⁷ ([`SHOOTING_TOLERANCE`])
+/// with the flag unchanged over the period, and accepted when the orbit is stable: both
+/// eigenvalues of the monodromy matrix J inside the unit circle (a settled oscillation is
+/// then this orbit, not an unstable one between two branches). The point is then locked in
+/// over that one period (for a periodic orbit the same integrals as over 20) and `state` is
+/// left on the orbit. Otherwise — no convergence in [`SHOOTING_ITERATIONS`], an unstable
+/// orbit, e.g. where a branch ends — the lever settles [`SHOOTING_RETRY_CYCLES`] cycles
+/// from `state` and the shooting starts again from there, until it succeeds or `settle`
+/// cycles have passed; then the point is locked in over `lockin` cycles as [`run_point`]
+/// does (a motion that is not a stable period-1 orbit). Source: periodic orbits by shooting, Nayfeh &
+/// Balachandran, "Applied Nonlinear Dynamics" (1995) §6.2 (monodromy matrix and Floquet
+/// stability) and §6.4; MODEL.md §9.2.
+#[allow(clippy::too_many_arguments)]
+pub fn steady_point(
+    osc: &Oscillator,
+    ts: &TipSample,
+    d: f64,
+    branch: Branch,
+    state: &mut LeverState,
+    settle: u32,
+    lockin: u32,
+    tolerance: f64,
+    free_amplitude: f64,
+) -> Result<(CurvePoint, TappingStats), TappingError> {
+    check_point(lockin, tolerance)?;
+    let model = Scaled::new(osc, ts);
+    let atol = tolerance * free_amplitude / NM;
+    let mut stats = TappingStats::default();
+    let mut settled = 0;
+    loop {
+        if let Some((point, orbit)) = shoot(&model, d, branch, *state, tolerance, atol, &mut stats)?
+        {
+            *state = orbit;
+            stats.shooting_points += 1;
+            return Ok((point, stats));
+        }
+        if settled >= settle {
+            break;
+        }
+        // let the transient decay a little and try again from there
+        let block = SHOOTING_RETRY_CYCLES.min(settle - settled);
+        run_cycles(&model, d, state, block, tolerance, atol, None, &mut stats)?;
+        settled += block;
+    }
+    let point = lock_in(
+        &model, d, branch, state, lockin, tolerance, atol, &mut stats,
+    )?;
+    stats.fallback_points += 1;
     Ok((point, stats))
+}
+
+/// Newton shooting from `start` (see [`steady_point`]): the locked-in point and the state on
+/// the orbit, or `None` when it does not converge to a stable orbit.
+fn shoot(
+    model: &Scaled,
+    d: f64,
+    branch: Branch,
+    start: LeverState,
+    tolerance: f64,
+    atol: f64,
+    stats: &mut TappingStats,
+) -> Result<Option<(CurvePoint, LeverState)>, TappingError> {
+    // atol is tolerance·A₀ in nm; ω in rad/µs
+    let a0 = atol / tolerance * NM;
+    let (sz, sv) = (a0, a0 * model.omega / US);
+    let scaled = |x: &LeverState| [x.deflection / sz, x.velocity / sv];
+    let mut x = start;
+    let mut jacobian = None;
+    for _ in 0..SHOOTING_ITERATIONS {
+        let mut y = x;
+        let point = lock_in(model, d, branch, &mut y, 1, tolerance, atol, stats)?;
+        let (xs, ys) = (scaled(&x), scaled(&y));
+        let r = [ys[0] - xs[0], ys[1] - xs[1]];
+        let converged = r[0].hypot(r[1]) < SHOOTING_TOLERANCE && y.bridge == x.bridge;
+        if converged && let Some(j) = jacobian {
+            return Ok((spectral_radius(j) < 1.0).then_some((point, y)));
+        }
+        // J at x by forward differences
+        let mut j = [[0.0; 2]; 2];
+        for (col, dx) in [
+            (0, [SHOOTING_STEP * sz, 0.0]),
+            (1, [0.0, SHOOTING_STEP * sv]),
+        ] {
+            let mut p = LeverState {
+                deflection: x.deflection + dx[0],
+                velocity: x.velocity + dx[1],
+                ..x
+            };
+            run_cycles(model, d, &mut p, 1, tolerance, atol, None, stats)?;
+            let ps = scaled(&p);
+            j[0][col] = (ps[0] - ys[0]) / SHOOTING_STEP;
+            j[1][col] = (ps[1] - ys[1]) / SHOOTING_STEP;
+        }
+        jacobian = Some(j);
+        if converged {
+            continue;
+        }
+        // (J − I)·δ = −r
+        let (a, b, c, e) = (j[0][0] - 1.0, j[0][1], j[1][0], j[1][1] - 1.0);
+        let det = a * e - b * c;
+        if !(det.abs() > 1e-12 && det.is_finite()) {
+            return Ok(None);
+        }
+        let mut step = [(-r[0] * e + r[1] * b) / det, (r[0] * c - r[1] * a) / det];
+        let norm = step[0].hypot(step[1]);
+        if norm > SHOOTING_MAX_STEP {
+            step = [
+                step[0] * SHOOTING_MAX_STEP / norm,
+                step[1] * SHOOTING_MAX_STEP / norm,
+            ];
+        }
+        x = LeverState {
+            deflection: x.deflection + step[0] * sz,
+            velocity: x.velocity + step[1] * sv,
+            bridge: y.bridge,
+        };
+    }
+    Ok(None)
+}
+
+/// Largest |λ| of a 2×2 matrix.
+fn spectral_radius(j: [[f64; 2]; 2]) -> f64 {
+    let (tr, det) = (j[0][0] + j[1][1], j[0][0] * j[1][1] - j[0][1] * j[1][0]);
+    let disc = tr * tr - 4.0 * det;
+    if disc >= 0.0 {
+        let sq = disc.sqrt();
+        (0.5 * (tr + sq)).abs().max((0.5 * (tr - sq)).abs())
+    } else {
+        det.abs().sqrt()
+    }
 }
 
 /// The amplitude–distance curve of a set-up (MODEL.md §9.2): approach from
@@ -738,6 +947,16 @@ pub fn run_point(
 pub fn approach_curve(
     setup: &Setup,
     params: &TappingParams,
+) -> Result<ApproachCurve, TappingError> {
+    approach_curve_with_progress(setup, params, &mut |_, _| {})
+}
+
+/// [`approach_curve`], calling `progress(done, total)` after each grid point (points of both
+/// branches; the sim does no I/O, the caller shows it).
+pub fn approach_curve_with_progress(
+    setup: &Setup,
+    params: &TappingParams,
+    progress: &mut dyn FnMut(usize, usize),
 ) -> Result<ApproachCurve, TappingError> {
     let a0 = params.free_amplitude;
     let check = |name, value: f64, ok: bool, allowed| {
@@ -777,12 +996,17 @@ pub fn approach_curve(
     let settle = params.settle_cycles_for(setup.cantilever.quality_factor);
     let mut state = LeverState::free(a0, osc.drive_angular_frequency);
     let mut stats = TappingStats::default();
-    let mut points = Vec::with_capacity(2 * n as usize + 1);
+    let total = 2 * n as usize + 1;
+    let mut points = Vec::with_capacity(total);
     let approach = (0..=n).rev().map(|i| (i, Branch::Approach));
     let retract = (1..=n).map(|i| (i, Branch::Retract));
     for (i, branch) in approach.chain(retract) {
         let d = f64::from(i) * params.grid_step;
-        let (p, s) = run_point(
+        let solve = match params.settling {
+            Settling::Cycles => run_point,
+            Settling::Shooting => steady_point,
+        };
+        let (p, s) = solve(
             &osc,
             &ts,
             d,
@@ -795,6 +1019,7 @@ pub fn approach_curve(
         )?;
         stats.add(&s);
         points.push(p);
+        progress(points.len(), total);
     }
     Ok(ApproachCurve {
         free_amplitude: a0,

@@ -7,8 +7,8 @@
 
 use nanopush_scenario::ScenarioBuilder;
 use nanopush_sim::tapping::{
-    ApproachCurve, Branch, LeverState, Oscillator, TappingParams, TipSample, approach_curve,
-    landmarks, run_point,
+    ApproachCurve, Branch, LeverState, Oscillator, Settling, TappingParams, TipSample,
+    approach_curve, approach_curve_with_progress, landmarks, run_point,
 };
 use std::sync::OnceLock;
 
@@ -151,4 +151,73 @@ fn force_law_limits() {
     let hertz = 4.0 / 3.0 * e_star * (20e-9f64).sqrt() * (1e-9f64).powf(1.5);
     let rep = ts.force(0.4e-9 - 1e-9, no) - ts.force(0.4e-9, no);
     assert!((rep / hertz - 1.0).abs() < 1e-12);
+}
+
+/// The periodic orbit by shooting (the default) against MODEL.md §9.2 as written: 5·Q = 500
+/// settling cycles from the previous point, then 20 lock-in cycles (on a 5 nm grid to keep
+/// the reference affordable). Stated tolerance: |ΔA| ≤ 10⁻⁴·A₀, phase within 10⁻³ rad and
+/// the peak force within 0.3 % (one lock-in period samples the peak at fewer phases than 20)
+/// wherever A ≥ 0.1·A₀. Below that, at the sticking transition, the lever has coexisting
+/// stable oscillations and the two continuations may settle on different ones.
+#[test]
+fn shooting_reproduces_the_settled_curve() {
+    let s = setup(&[]);
+    let a0 = 100e-9;
+    let coarse = TappingParams {
+        grid_step: 5e-9,
+        ..TappingParams::model_defaults()
+    };
+    assert_eq!(coarse.settling, Settling::Shooting);
+    let mut calls = Vec::new();
+    let shot =
+        approach_curve_with_progress(&s, &coarse, &mut |done, total| calls.push((done, total)))
+            .unwrap();
+    // progress: once per point, in order, ending at the total
+    let total = shot.points.len();
+    assert_eq!(calls, (1..=total).map(|k| (k, total)).collect::<Vec<_>>());
+    let settled = approach_curve(
+        &s,
+        &TappingParams {
+            settling: Settling::Cycles,
+            ..coarse
+        },
+    )
+    .unwrap();
+    assert_eq!(settled.stats.shooting_points, 0);
+    let mut compared = 0;
+    for (a, b) in shot.points.iter().zip(&settled.points) {
+        assert_eq!((a.separation, a.branch), (b.separation, b.branch));
+        if a.amplitude.min(b.amplitude) < 0.1 * a0 {
+            continue;
+        }
+        compared += 1;
+        let at = format!("d = {:e} m {:?}", a.separation, a.branch);
+        assert!(
+            (a.amplitude - b.amplitude).abs() <= 1e-4 * a0,
+            "{at}: A {:e} vs {:e}",
+            a.amplitude,
+            b.amplitude
+        );
+        assert!((a.phase - b.phase).abs() <= 1e-3, "{at}: phase");
+        assert!(
+            (a.peak_force - b.peak_force).abs() <= 3e-3 * b.peak_force + 1e-12,
+            "{at}: F_peak {:e} vs {:e}",
+            a.peak_force,
+            b.peak_force
+        );
+    }
+    assert!(compared > 50, "{compared} points compared");
+    let (ls, lc) = (landmarks(&shot, 0.9), landmarks(&settled, 0.9));
+    assert_eq!(ls.onset_separation, lc.onset_separation);
+    assert_eq!(ls.sticking_separation, lc.sticking_separation);
+    assert!((ls.setpoint_separation.unwrap() - lc.setpoint_separation.unwrap()).abs() < 1e-12);
+    assert!((ls.slope.unwrap() - lc.slope.unwrap()).abs() < 1e-5);
+    // the work: tens of periods per point on this coarse grid (a few on the default 0.5 nm
+    // one, where the previous orbit is closer) instead of 520
+    assert!(
+        10 * shot.stats.cycles < settled.stats.cycles,
+        "{:?} vs {:?}",
+        shot.stats,
+        settled.stats
+    );
 }

@@ -4,6 +4,7 @@
 use crate::scenario_args::ScenarioArgs;
 use anyhow::Context;
 use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
 use nanopush_io::Table;
 use nanopush_plot::{Figure, Marker, Panel, Series, Style};
 use nanopush_sim::tapping::{self, ApproachCurve, Branch, Landmarks, TappingParams};
@@ -15,7 +16,8 @@ use std::process::ExitCode;
 pub struct ApproachArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Settling cycles per grid point (default 5·Q; fewer run faster but settle less).
+    /// Settling cycles per grid point (default 5·Q): with `--settle` every point's; otherwise
+    /// the most a point settles where shooting finds no stable periodic orbit.
     #[arg(long, value_name = "N")]
     pub cycles: Option<u32>,
     /// Grid step of the rest separation, nm.
@@ -24,9 +26,29 @@ pub struct ApproachArgs {
     /// Free amplitude A₀, nm.
     #[arg(long, value_name = "NM", default_value_t = tapping::FREE_AMPLITUDE * 1e9)]
     pub amplitude_nm: f64,
+    /// Settle every point for the full `--cycles` (MODEL.md §9.2 as written, ~20× slower)
+    /// instead of solving for its periodic orbit by shooting.
+    #[arg(long)]
+    pub settle: bool,
     /// Output folder: approach.csv, approach.json, approach.svg/.png.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+}
+
+/// A progress bar for the points of an amplitude–distance curve (on stderr, hidden when it
+/// is not a terminal), and the callback that advances it.
+pub fn curve_progress() -> (ProgressBar, impl FnMut(usize, usize)) {
+    let bar = ProgressBar::new(0);
+    if let Ok(style) = ProgressStyle::with_template(
+        "amplitude-distance curve [{wide_bar}] {pos}/{len} points {elapsed_precise} ETA {eta_precise}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let handle = bar.clone();
+    (bar, move |done: usize, total: usize| {
+        handle.set_length(total as u64);
+        handle.set_position(done as u64);
+    })
 }
 
 /// Runs `nanopush approach-curve`.
@@ -36,9 +58,17 @@ pub fn run(args: &ApproachArgs) -> anyhow::Result<ExitCode> {
         free_amplitude: args.amplitude_nm * 1e-9,
         grid_step: args.step_nm * 1e-9,
         settle_cycles: args.cycles,
+        settling: if args.settle {
+            tapping::Settling::Cycles
+        } else {
+            tapping::Settling::Shooting
+        },
         ..TappingParams::model_defaults()
     };
-    let curve = tapping::approach_curve(&scenario, &params)?;
+    let (bar, mut progress) = curve_progress();
+    let curve = tapping::approach_curve_with_progress(&scenario, &params, &mut progress);
+    bar.finish_and_clear();
+    let curve = curve?;
     let marks = tapping::landmarks(&curve, params.setpoint_ratio);
     write_outputs(&curve, &marks, &args.out)?;
     print_summary(&curve, &marks, &args.out);
@@ -132,11 +162,13 @@ pub fn print_summary(c: &ApproachCurve, m: &Landmarks, dir: &Path) {
     );
     let s = &c.stats;
     println!(
-        "solver: {} points, {} cycles ({} settling + {} lock-in each), {} steps ({} rejected), {} bridge switches",
+        "solver: {} points ({} periodic orbits by shooting, {} settled: up to {} settling + {} lock-in cycles), {} cycles, {} steps ({} rejected), {} bridge switches",
         c.points.len(),
-        s.cycles,
+        s.shooting_points,
+        c.points.len() as u64 - s.shooting_points,
         c.settle_cycles,
         c.lockin_cycles,
+        s.cycles,
         s.steps,
         s.rejected,
         s.bridge_switches

@@ -174,7 +174,10 @@ pub fn run(args: &ImageArgs) -> anyhow::Result<ExitCode> {
     let sample = Sample::from_setup(&setup)?;
     let request = ScanRequest::from_setup(&setup);
     let seed = setup.imaging.seed;
-    let res = scan::scan(&setup, &sample, &request, seed)?;
+    let (bar, mut progress) = super::approach::curve_progress();
+    let lookup = scan::AmplitudeLookup::from_setup_with_progress(&setup, &mut progress);
+    bar.finish_and_clear();
+    let res = scan::scan_with(&setup, &sample, &request, &lookup?, seed)?;
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create `{}`", dir.display()))?;
