@@ -719,15 +719,26 @@ pub fn run_point(
     tolerance: f64,
     free_amplitude: f64,
 ) -> Result<(CurvePoint, TappingStats), TappingError> {
-    check_point(lockin, tolerance)?;
-    let model = Scaled::new(osc, ts);
-    let atol = tolerance * free_amplitude / NM;
-    let mut stats = TappingStats::default();
+    let (model, atol, mut stats) = point_model(osc, ts, lockin, tolerance, free_amplitude)?;
     run_cycles(&model, d, state, settle, tolerance, atol, None, &mut stats)?;
     let point = lock_in(
         &model, d, branch, state, lockin, tolerance, atol, &mut stats,
     )?;
     Ok((point, stats))
+}
+
+/// The scaled model of a point, its absolute tolerance (tolerance·A₀ in nm) and empty work
+/// counters, once the lock-in window and the tolerance are checked.
+fn point_model(
+    osc: &Oscillator,
+    ts: &TipSample,
+    lockin: u32,
+    tolerance: f64,
+    free_amplitude: f64,
+) -> Result<(Scaled, f64, TappingStats), TappingError> {
+    check_point(lockin, tolerance)?;
+    let atol = tolerance * free_amplitude / NM;
+    Ok((Scaled::new(osc, ts), atol, TappingStats::default()))
 }
 
 /// Checks the lock-in window and the tolerance of a point.
@@ -817,9 +828,9 @@ pub const SHOOTING_RETRY_CYCLES: u32 = 25;
 /// orbit, e.g. where a branch ends — the lever settles [`SHOOTING_RETRY_CYCLES`] cycles
 /// from `state` and the shooting starts again from there, until it succeeds or `settle`
 /// cycles have passed; then the point is locked in over `lockin` cycles as [`run_point`]
-/// does (a motion that is not a stable period-1 orbit). Source: periodic orbits by shooting, Nayfeh &
-/// Balachandran, "Applied Nonlinear Dynamics" (1995) §6.2 (monodromy matrix and Floquet
-/// stability) and §6.4; MODEL.md §9.2.
+/// does (a motion that is not a stable period-1 orbit). Source: periodic orbits by
+/// shooting, Nayfeh & Balachandran, "Applied Nonlinear Dynamics" (1995) §6.2 (monodromy
+/// matrix and Floquet stability) and §6.4; MODEL.md §9.2.
 #[allow(clippy::too_many_arguments)]
 pub fn steady_point(
     osc: &Oscillator,
@@ -832,10 +843,7 @@ pub fn steady_point(
     tolerance: f64,
     free_amplitude: f64,
 ) -> Result<(CurvePoint, TappingStats), TappingError> {
-    check_point(lockin, tolerance)?;
-    let model = Scaled::new(osc, ts);
-    let atol = tolerance * free_amplitude / NM;
-    let mut stats = TappingStats::default();
+    let (model, atol, mut stats) = point_model(osc, ts, lockin, tolerance, free_amplitude)?;
     let mut settled = 0;
     loop {
         if let Some((point, orbit)) = shoot(&model, d, branch, *state, tolerance, atol, &mut stats)?
