@@ -450,7 +450,10 @@ mod tests {
         assert_eq!(plateau_onset(&nn(&[40.0]), 3e-9, 0.3e-9), None);
         assert_eq!(plateau_onset(&nn(&[40.0, 41.5]), 3e-9, 0.3e-9), Some(0));
         assert_eq!(plateau_onset(&nn(&[20.0, 40.0, 60.0]), 3e-9, 0.3e-9), None);
-        assert_eq!(plateau_onset(&nn(&[20.0, 40.0, 60.0, 61.0]), 3e-9, 0.3e-9), Some(2));
+        assert_eq!(
+            plateau_onset(&nn(&[20.0, 40.0, 60.0, 61.0]), 3e-9, 0.3e-9),
+            Some(2)
+        );
         assert_eq!(plateau_onset(&nn(&[1.0, 2.0]), 3e-9, 0.3e-9), None);
     }
 

@@ -96,7 +96,8 @@ pub struct TaskRequest {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
-    /// The final image shows the particle within `controller.success_tolerance` of T.
+    /// The final image shows the particle within `controller.success_tolerance` of T (the
+    /// retry loop aims at `controller.aim_tolerance`).
     Success,
     /// Pushes ended without contact loss, but the particle is farther than the tolerance from
     /// T after the last allowed retry.
@@ -385,8 +386,10 @@ fn check_request(
 ///    the pushing speed, find contact B, push through C with controller I or II (§8.1–8.2),
 ///    retract, return to A;
 /// 4. re-image (centred between P and T), re-detect the particle nearest to where the push
-///    should have left it; on a contact loss, a short push or a force-limit stop after the
-///    particle moved, push the rest, up to `max_retries` times;
+///    should have left it; while the imaged error exceeds `aim_tolerance` (after a contact
+///    loss, a short push, an overshoot or a force-limit stop after the particle moved), push
+///    the rest, up to `max_retries` times; the task succeeds when the last image shows the
+///    particle within `success_tolerance`;
 /// 5. report.
 ///
 /// Wrap `inst` in [`nanopush_instrument::SafetyLimits`] (see [`safety_limits`]): a force-limit
@@ -449,7 +452,7 @@ pub fn run_task_with<I: Instrument>(
     let outcome = loop {
         let pos = [current.x, current.y];
         let err = (pos[0] - req.target[0]).hypot(pos[1] - req.target[1]);
-        if err <= p.success_tolerance {
+        if err <= p.aim_tolerance {
             break Outcome::Success;
         }
         if probe.now() > deadline {
@@ -614,24 +617,35 @@ pub fn run_task_with<I: Instrument>(
         };
         let moved = (again.x - pos[0]).hypot(again.y - pos[1]);
         current = again;
+        let err = (again.x - req.target[0]).hypot(again.y - req.target[1]);
+        // a refinement push (aim < error <= success tolerance) that ends badly leaves the
+        // particle where the image shows it: still a success
+        let or_success = |o: Outcome| {
+            if err <= p.success_tolerance {
+                Outcome::Success
+            } else {
+                o
+            }
+        };
         let end = match report {
-            None => break Outcome::NoContact,
+            None => break or_success(Outcome::NoContact),
             Some(r) => r.end,
         };
-        let err = (again.x - req.target[0]).hypot(again.y - req.target[1]);
         match end {
-            PushEnd::ForceLimit { .. } if moved <= p.success_tolerance => break Outcome::Stuck,
-            PushEnd::TravelLimit { .. } => break Outcome::TravelLimit,
-            PushEnd::TimeLimit { .. } => break Outcome::TimeLimit,
-            _ if err <= p.success_tolerance => break Outcome::Success,
+            PushEnd::ForceLimit { .. } if moved <= p.success_tolerance => {
+                break or_success(Outcome::Stuck);
+            }
+            PushEnd::TravelLimit { .. } => break or_success(Outcome::TravelLimit),
+            PushEnd::TimeLimit { .. } => break or_success(Outcome::TimeLimit),
+            _ if err <= p.aim_tolerance => break Outcome::Success,
             _ => {}
         }
         if retries >= p.max_retries {
-            break match end {
+            break or_success(match end {
                 PushEnd::Completed => Outcome::MissedTarget,
                 PushEnd::ForceLimit { .. } => Outcome::ForceLimit,
                 _ => Outcome::RetriesExhausted,
-            };
+            });
         }
         retries += 1;
     };

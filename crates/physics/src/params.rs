@@ -461,6 +461,12 @@ pub struct ControllerParams {
     pub force_step_limit: f64,
     /// Final-error tolerance of a successful push, m (30 nm, the seed's accuracy).
     pub success_tolerance: f64,
+    /// Aim of the retry loop, m (10 nm, [choice]): the task keeps re-pushing while the imaged
+    /// error exceeds it (and retries remain), instead of stopping inside `success_tolerance`.
+    /// About the localisation limit of the image: 3σ of the cap-fit centre on the 50 nm pixel
+    /// grid with 0.3 nm height noise plus the 0.1 nm/s drift over a 50 s frame (≈ 5 nm).
+    /// At most `success_tolerance`.
+    pub aim_tolerance: f64,
     /// Side S of the square images, m (2.5 µm, MODEL.md §12.1).
     pub image_size: f64,
     /// Pixels N per image line (50, MODEL.md §12.1).

@@ -398,6 +398,12 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
     r.positive(key!(controller.max_time), c.max_time, "s");
     r.positive(key!(controller.force_step_limit), c.force_step_limit, "m");
     r.positive(key!(controller.success_tolerance), c.success_tolerance, "m");
+    r.check(
+        key!(controller.aim_tolerance),
+        c.aim_tolerance,
+        c.aim_tolerance > 0.0 && c.aim_tolerance <= c.success_tolerance,
+        "> 0 m and at most controller.success_tolerance",
+    );
     r.positive(key!(controller.image_size), c.image_size, "m");
     r.within(
         key!(controller.image_pixels),

@@ -133,6 +133,8 @@ struct ReportJson<'a> {
     stage_push_distance_m: f64,
     max_normal_force_n: f64,
     force_tracking_pp_n: Option<f64>,
+    /// How `force_tracking_pp_n` is computed (text).
+    force_tracking_description: &'static str,
     instrument_time_s: f64,
     strategy: &'static str,
     target_m: [f64; 2],
@@ -142,6 +144,15 @@ struct ReportJson<'a> {
     attempts: &'a [nanopush_controller::task::Attempt],
     parks: &'a [nanopush_controller::park::Park],
 }
+
+/// The definition of `force_tracking_pp_n` written into `report.json`
+/// (`nanopush_controller::push::PushReport::tracking_pp_n`).
+const FORCE_TRACKING: &str = "controller II's force tracking error, N, peak-to-peak: in each \
+constant-force push, e_k = F_meas,k - F_ref over the control-tick samples (tared measured force, \
+10 ms apart) from the first sample after the shearing point E that lies within max(3 sigma_F, \
+1 nN) of F_ref or on the other side of it (the force first reaching F_ref) to the end of the \
+push (without the N_loss samples of a contact-loss run); the value is max(e) - min(e), and the \
+task reports the largest over its pushes; null for controller I or when no push reached F_ref";
 
 fn strategy_name(s: Strategy) -> &'static str {
     match s {
@@ -170,6 +181,7 @@ pub fn write_task(
         stage_push_distance_m: r.stage_push_distance_m,
         max_normal_force_n: r.max_normal_force_n,
         force_tracking_pp_n: r.force_tracking_pp_n,
+        force_tracking_description: FORCE_TRACKING,
         instrument_time_s: r.instrument_time_s,
         strategy: strategy_name(spec.strategy),
         target_m: spec.target,
