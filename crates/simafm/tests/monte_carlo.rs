@@ -1,10 +1,12 @@
 //! CI-sized Monte Carlo of the whole task with the realistic imperfections of MODEL.md §12.2
 //! (`scenarios/realistic.toml`): 20 seeded trials per strategy on the 242 nm particle pushed
-//! 0.87 µm, the ground truth of the simulator as the reference. The thresholds are the seed
-//! paper's accuracy (about 30 nm, Sitti & Hashimoto 2000 Sec. VIII) for the median and a
-//! floor on the success rate well below the 200-trial rates in BENCHMARKS.md (issue 5), so a
-//! regression of the controller fails the test; the issue's goals (95 %, 10 nm median) are
-//! measured over 200 trials by `nanopush push --trials 200` and recorded there.
+//! 0.87 µm, the ground truth of the simulator as the reference. The floors are what these 20
+//! trials achieve (session 3: 100 % success, true median 7.3 / 6.8 nm, largest 14.8 / 11.5 nm,
+//! force tracking at most 21 nN p-p) with a margin, so a regression of the controller or the
+//! stage model fails the test: success ≥ 90 %, median ≤ 12 nm (the issue's goal is 10 nm over
+//! 200 trials), largest error ≤ 25 nm (inside the seed's 30 nm), and controller II's tracking
+//! ≤ 30 nN (a z law on the steady-sliding gain ran away to 125 nN). The issue's goals are
+//! measured over 200 trials by `nanopush push --trials 200` and recorded in BENCHMARKS.md.
 
 use nanopush_controller::task::ParticleSelector;
 use nanopush_physics::params::{Setup, Strategy};
@@ -25,8 +27,9 @@ fn realistic() -> Setup {
         .expect("valid scenario")
 }
 
-/// (success, true final error in m) of each trial, two worker threads.
-fn run(setup: &Setup, strategy: Strategy) -> Vec<(bool, f64)> {
+/// (success, true final error in m, force tracking p-p in N or NaN) of each trial, two
+/// worker threads.
+fn run(setup: &Setup, strategy: Strategy) -> Vec<(bool, f64, f64)> {
     let p = &setup.sample.particles[0];
     let spec = TaskSpec {
         particle: ParticleSelector::Position([p.x, p.y]),
@@ -37,8 +40,12 @@ fn run(setup: &Setup, strategy: Strategy) -> Vec<(bool, f64)> {
     let one = |i: u64| {
         let (s, t, seed) = trial(setup, &spec, 2026, i, 100e-9);
         match run_simulated_task_with(&s, &t, seed, Some(&lookup)) {
-            Ok(task) => (task.report.success, task.true_error_m),
-            Err(_) => (false, f64::INFINITY),
+            Ok(task) => (
+                task.report.success,
+                task.true_error_m,
+                task.report.force_tracking_pp_n.unwrap_or(f64::NAN),
+            ),
+            Err(_) => (false, f64::INFINITY, f64::NAN),
         }
     };
     std::thread::scope(|sc| {
@@ -49,7 +56,7 @@ fn run(setup: &Setup, strategy: Strategy) -> Vec<(bool, f64)> {
     })
 }
 
-fn check(strategy: Strategy, min_success: f64, max_median: f64) {
+fn check(strategy: Strategy, min_success: f64, max_median: f64, max_error: f64) {
     let rows = run(&realistic(), strategy);
     let success = rows.iter().filter(|r| r.0).count() as f64 / rows.len() as f64;
     // a lost particle (NaN) counts as an infinite error
@@ -62,17 +69,26 @@ fn check(strategy: Strategy, min_success: f64, max_median: f64) {
     eprintln!("{strategy:?}: success {success}, median {median:e} m, errors {err:?}");
     assert!(success >= min_success, "success rate {success}");
     assert!(median <= max_median, "median true error {median:e} m");
+    let worst = err[err.len() - 1];
+    assert!(worst <= max_error, "largest true error {worst:e} m");
+    let tracking = rows.iter().map(|r| r.2).filter(|t| t.is_finite());
+    if strategy == Strategy::Force {
+        let pp = tracking.fold(0.0, f64::max);
+        assert!(pp > 0.0 && pp <= 30e-9, "force tracking {pp:e} N p-p");
+    } else {
+        assert_eq!(tracking.count(), 0, "controller I reports no tracking");
+    }
 }
 
-/// Controller I: at least 60 % of the trials succeed and the median true error is within the
-/// seed's 30 nm.
+/// Controller I: at least 90 % of the trials succeed, the median true error is at most 12 nm
+/// and none is off by more than 25 nm.
 #[test]
 fn constant_height_monte_carlo() {
-    check(Strategy::Height, 0.6, 30e-9);
+    check(Strategy::Height, 0.9, 12e-9, 25e-9);
 }
 
-/// Controller II: at least 50 % succeed and the median true error is within 40 nm.
+/// Controller II: the same floors, and the force tracks within 30 nN peak-to-peak.
 #[test]
 fn constant_force_monte_carlo() {
-    check(Strategy::Force, 0.5, 40e-9);
+    check(Strategy::Force, 0.9, 12e-9, 25e-9);
 }
