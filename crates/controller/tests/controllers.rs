@@ -12,8 +12,14 @@ use nanopush_controller::{
 };
 use nanopush_instrument::{Instrument, Range, Recorder, Replay, SafetyLimits, Session};
 
+/// The default controller settings, with the retry loop stopping inside the seed's 30 nm
+/// (`aim_tolerance = success_tolerance`): these tests count the retries of the seed's scheme
+/// (contact losses, short pushes); the refinement retries down to the 10 nm aim are measured
+/// by the simafm Monte Carlo.
 fn params() -> ControllerParams {
-    nanopush_scenario::defaults().controller
+    let mut p = nanopush_scenario::defaults().controller;
+    p.aim_tolerance = p.success_tolerance;
+    p
 }
 
 const STEP: f64 = 10e-9;
