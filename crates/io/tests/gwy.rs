@@ -733,6 +733,75 @@ fn framing_faults_are_rejected_with_their_offsets() {
     );
 }
 
+#[test]
+fn a_repeated_component_is_rejected_at_its_second_occurrence() {
+    // in a data field, in a unit and in the metadata container: the error names the
+    // component and the byte offset of its second copy
+    let rest = field_rest(1.0, 1.0, &[1.0], b"m", b"m");
+    let mut twice_xreal = rest.clone();
+    twice_xreal.extend(comp("xreal", b'd', &2.0f64.to_le_bytes()));
+    let doubled_unit = comp(
+        "si_unit_z",
+        b'o',
+        &object(
+            "GwySIUnit",
+            &[
+                comp("unitstr", b's', &cstr(b"m")),
+                comp("unitstr", b's', &cstr(b"V")),
+            ]
+            .concat(),
+        ),
+    );
+    let twice_unitstr = [
+        comp("xreal", b'd', &1.0f64.to_le_bytes()),
+        comp("yreal", b'd', &1.0f64.to_le_bytes()),
+        doubled_unit,
+        comp("data", b'D', &doubles(&[1.0])),
+    ]
+    .concat();
+    let meta = comp(
+        "/0/meta",
+        b'o',
+        &object(
+            "GwyContainer",
+            &[
+                comp("Date", b's', &cstr(b"a")),
+                comp("Date", b's', &cstr(b"b")),
+            ]
+            .concat(),
+        ),
+    );
+    let field = |rest: &[u8]| comp("/0/data", b'o', &field_object(1, 1, rest));
+    let cases = [
+        ("xreal", gwyp(&field(&twice_xreal))),
+        ("si_unit_z", gwyp(&field(&twice_unitstr))),
+        ("Date", gwyp(&[field(&rest), meta].concat())),
+    ];
+    for (name, bytes) in cases {
+        let (offset, m) = parse_error(read_gwy(&bytes));
+        assert!(m.contains("appears a second time"), "{name}: {m}");
+        assert!(m.contains(name), "{name}: {m}");
+        // the second copy's name starts at the reported offset
+        let second = match name {
+            "si_unit_z" => b"unitstr\0".as_slice(),
+            _ => name.as_bytes(),
+        };
+        assert_eq!(
+            &bytes[offset..offset + second.len().min(bytes.len() - offset)],
+            second,
+            "{name}: {m}"
+        );
+        let first = bytes
+            .windows(second.len())
+            .position(|w| w == second)
+            .expect("present");
+        assert!(
+            offset > first,
+            "{name}: first at {first}, error at {offset}"
+        );
+    }
+}
+
 /// `depth` nested objects below the top-level container, in an ignored entry.
 fn nested(depth: usize) -> Vec<u8> {
     let mut inner = object("GwyX", &[]);

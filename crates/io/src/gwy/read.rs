@@ -79,14 +79,7 @@ fn read_container(top: &Obj<'_>) -> Result<GwyFile, GwyError> {
             "meta" if n == 0 => meta.replace(read_meta(&comp)?).is_none(),
             _ => true,
         };
-        if !first {
-            return Err(GwyError::at(
-                comp.offset,
-                Problem::Duplicate {
-                    name: comp.name.to_string(),
-                },
-            ));
-        }
+        only_once(first, &comp)?;
     }
     let mut channels = Vec::with_capacity(parts.len());
     for (n, part) in parts {
@@ -162,14 +155,7 @@ fn read_field_object(obj: &Obj<'_>) -> Result<DataField, GwyError> {
             "data" => data.replace(comp.array(b'D')?).is_none(),
             _ => true,
         };
-        if !first {
-            return Err(GwyError::at(
-                comp.offset,
-                Problem::Duplicate {
-                    name: comp.name.to_string(),
-                },
-            ));
-        }
+        only_once(first, &comp)?;
     }
     let missing = |name, kind| GwyError::at(obj.offset, Problem::Missing { name, kind });
     let (xres, xres_at) = xres.ok_or_else(|| missing("xres", b'i'))?;
@@ -196,21 +182,30 @@ fn read_field_object(obj: &Obj<'_>) -> Result<DataField, GwyError> {
     })
 }
 
+/// `Ok` when `first` (the component's name had not yet been seen in its object), else the
+/// duplicate-component error at the component's offset.
+fn only_once(first: bool, comp: &Comp<'_>) -> Result<(), GwyError> {
+    if first {
+        return Ok(());
+    }
+    Err(GwyError::at(
+        comp.offset,
+        Problem::Duplicate {
+            name: comp.name.to_string(),
+        },
+    ))
+}
+
 /// A `GwySIUnit` component's `unitstr` (empty when absent).
 fn read_unit(comp: &Comp<'_>) -> Result<String, GwyError> {
     let obj = comp.object()?;
-    let inner = || {
+    let inner = || -> Result<String, GwyError> {
         obj.expect_class("GwySIUnit")?;
         let mut unit = None;
         for c in obj.components() {
             let c = c?;
-            if c.name == "unitstr" && unit.replace(c.string()?).is_some() {
-                return Err(GwyError::at(
-                    c.offset,
-                    Problem::Duplicate {
-                        name: "unitstr".to_owned(),
-                    },
-                ));
+            if c.name == "unitstr" {
+                only_once(unit.replace(c.string()?).is_none(), &c)?;
             }
         }
         Ok(unit.unwrap_or_default())
@@ -221,21 +216,14 @@ fn read_unit(comp: &Comp<'_>) -> Result<String, GwyError> {
 /// `/0/meta`: a `GwyContainer` of strings.
 fn read_meta(comp: &Comp<'_>) -> Result<Vec<(String, String)>, GwyError> {
     let obj = comp.object()?;
-    let inner = || {
+    let inner = || -> Result<Vec<(String, String)>, GwyError> {
         obj.expect_class("GwyContainer")?;
         let mut meta = Vec::new();
         let mut keys = std::collections::HashSet::new();
         for c in obj.components() {
             let c = c?;
             let value = c.string()?;
-            if !keys.insert(c.name.clone()) {
-                return Err(GwyError::at(
-                    c.offset,
-                    Problem::Duplicate {
-                        name: c.name.to_string(),
-                    },
-                ));
-            }
+            only_once(keys.insert(c.name.clone()), &c)?;
             meta.push((c.name.into_owned(), value));
         }
         Ok(meta)
