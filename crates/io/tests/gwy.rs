@@ -740,18 +740,12 @@ fn a_repeated_component_is_rejected_at_its_second_occurrence() {
     let rest = field_rest(1.0, 1.0, &[1.0], b"m", b"m");
     let mut twice_xreal = rest.clone();
     twice_xreal.extend(comp("xreal", b'd', &2.0f64.to_le_bytes()));
-    let doubled_unit = comp(
-        "si_unit_z",
-        b'o',
-        &object(
-            "GwySIUnit",
-            &[
-                comp("unitstr", b's', &cstr(b"m")),
-                comp("unitstr", b's', &cstr(b"V")),
-            ]
-            .concat(),
-        ),
-    );
+    // an object component `name` of `class` holding the string component `key` twice
+    let doubled = |name: &str, class: &str, key: &str| {
+        let strings = [comp(key, b's', &cstr(b"a")), comp(key, b's', &cstr(b"b"))];
+        comp(name, b'o', &object(class, &strings.concat()))
+    };
+    let doubled_unit = doubled("si_unit_z", "GwySIUnit", "unitstr");
     let twice_unitstr = [
         comp("xreal", b'd', &1.0f64.to_le_bytes()),
         comp("yreal", b'd', &1.0f64.to_le_bytes()),
@@ -759,18 +753,7 @@ fn a_repeated_component_is_rejected_at_its_second_occurrence() {
         comp("data", b'D', &doubles(&[1.0])),
     ]
     .concat();
-    let meta = comp(
-        "/0/meta",
-        b'o',
-        &object(
-            "GwyContainer",
-            &[
-                comp("Date", b's', &cstr(b"a")),
-                comp("Date", b's', &cstr(b"b")),
-            ]
-            .concat(),
-        ),
-    );
+    let meta = doubled("/0/meta", "GwyContainer", "Date");
     let field = |rest: &[u8]| comp("/0/data", b'o', &field_object(1, 1, rest));
     let cases = [
         ("xreal", gwyp(&field(&twice_xreal))),
