@@ -9,7 +9,35 @@ use nanopush_io::gwy::{
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+/// The system allocator, recording the largest single request made on each thread, so a test
+/// can assert that a hostile length field was refused before anything was allocated for it.
+struct LargestRequest;
+
+thread_local! {
+    static LARGEST: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: every call is forwarded unchanged to `System`; the bookkeeping touches only a
+// thread-local `Cell` without a destructor (`try_with` is a no-op during thread teardown).
+unsafe impl GlobalAlloc for LargestRequest {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = LARGEST.try_with(|c| c.set(c.get().max(layout.size())));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = LARGEST.try_with(|c| c.set(c.get().max(new_size)));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: LargestRequest = LargestRequest;
 
 // ---------------------------------------------------------------------------------------------
 // Helpers
@@ -805,8 +833,8 @@ fn nesting_is_bounded() {
 }
 
 #[test]
-fn huge_counts_fail_quickly_without_allocating() {
-    let start = Instant::now();
+fn huge_counts_fail_without_allocating() {
+    LARGEST.with(|c| c.set(0));
     for kind in [b'C', b'I', b'Q', b'D', b'S', b'O'] {
         let bytes = gwyp(&comp("/0/x", kind, &u32::MAX.to_le_bytes()));
         let (offset, m) = parse_error(read_gwy(&bytes));
@@ -831,11 +859,10 @@ fn huge_counts_fail_quickly_without_allocating() {
     // A GSF header that claims the largest field over a few bytes of data.
     let gsf = b"Gwyddion Simple Field 1.0\nXRes = 32768\nYRes = 2048\n\0\0\0\0\0\0\0\0";
     assert!(read_gsf(gsf).is_err());
-    assert!(
-        start.elapsed() < Duration::from_secs(1),
-        "{:?}",
-        start.elapsed()
-    );
+    // The claims above are 4 GiB to 32 GiB; nothing near them may have been requested (the
+    // largest legitimate buffer here is the few-hundred-byte file itself).
+    let largest = LARGEST.with(Cell::get);
+    assert!(largest < 1 << 20, "largest single allocation {largest} bytes");
 }
 
 #[test]
