@@ -543,7 +543,14 @@ pub(crate) fn solve_static_kept(
     kept: &mut Option<KeptJacobian>,
     stats: &mut SolveStats,
 ) -> Option<ContactState> {
-    solve_static_with(plant, disc, base, x0, cfg, Some(kept), stats)
+    // A slipping tip keeps Newton: its re-stick guard (θ reversing by 1e-13 rad) sits at the
+    // rounding of the contact angle, where near the seed's μ ≈ 0.6 singularity (θ steady to
+    // 1e-14 rad per step) only Newton's quadratically converged solution decides it as
+    // before (with the quasi-Newton one the Fig. 19 point μ = 0.6 re-stuck its tip).
+    match disc.tip {
+        TipMode::Stick { .. } => solve_static_with(plant, disc, base, x0, cfg, Some(kept), stats),
+        TipMode::Slip { .. } => solve_static_with(plant, disc, base, x0, cfg, None, stats),
+    }
 }
 
 fn solve_static_with(

@@ -111,8 +111,8 @@ fn start_outside_the_stage_range_is_an_error() {
 /// that doubles the work shows up in review. Recorded 2026-12-12: 4 624 equilibrium solves,
 /// 14 909 Newton iterations, 94 078 residual evaluations, 204 events, no dynamic phase
 /// (BENCHMARKS.md). 2026-12-17, with the Jacobian kept between solves (Broyden quasi-Newton
-/// iterations of one residual each, converged to rounding): 4 624 solves, 28 217 iterations,
-/// 41 455 residuals.
+/// iterations of one residual each, converged to rounding, while the tip sticks): 4 624
+/// solves, 28 103 iterations, 41 992 residuals.
 #[test]
 fn default_push_work_snapshot() {
     let r = run(&[]);
