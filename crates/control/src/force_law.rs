@@ -16,8 +16,11 @@
 /// particle sticks (lowering the tip indents the contact). In steady sliding the force is set by
 /// friction and the contact angle: F_n = μ·F_ad,s/(cosθ − μ·sinθ) grows with θ, and θ grows
 /// with the tip height, so S > 0 (≈ +0.35 N/m for the default set-up, from seed (19)) and the
-/// MODEL.md sign would run away. The caller passes S for the regime it controls in (the
-/// simulator takes it from the steady-sliding closed form).
+/// MODEL.md sign would run away. The caller passes S for the regime it controls in:
+/// `nanopush simulate` takes it from the steady-sliding closed form; the pushing task on the
+/// simulated AFM (crates/simafm) passes −k, because within one control interval the tip sticks
+/// on the particle and the force answers a z step at about −k (≈ −12 N/m measured), while the
+/// positive steady slope is reached only after hundreds of nm of sliding.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForceLaw {
     /// Force reference F_ref, N.

@@ -7,10 +7,10 @@ use nanopush_io::gwy::{
     write_gwy, write_path,
 };
 use proptest::prelude::*;
-use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
 /// The system allocator, recording the largest single request made on each thread, so a test
 /// can assert that a hostile length field was refused before anything was allocated for it.
@@ -862,7 +862,10 @@ fn huge_counts_fail_without_allocating() {
     // The claims above are 4 GiB to 32 GiB; nothing near them may have been requested (the
     // largest legitimate buffer here is the few-hundred-byte file itself).
     let largest = LARGEST.with(Cell::get);
-    assert!(largest < 1 << 20, "largest single allocation {largest} bytes");
+    assert!(
+        largest < 1 << 20,
+        "largest single allocation {largest} bytes"
+    );
 }
 
 #[test]

@@ -66,7 +66,7 @@ pub struct StageAxisModel {
 #[derive(Debug, Clone, PartialEq)]
 enum Hysteresis {
     Play,
-    PrandtlIshlinskii(PrandtlIshlinskii),
+    PrandtlIshlinskii(Box<PrandtlIshlinskii>),
 }
 
 /// The evolving state of one stage axis. Build it at rest with [`StageAxisState::new`].
@@ -142,9 +142,9 @@ impl StageAxisModel {
             play_half_width: 0.5 * p.hysteresis_ratio * p.hysteresis_span,
             hysteresis: match p.hysteresis_model {
                 HysteresisModel::Play => Hysteresis::Play,
-                HysteresisModel::PrandtlIshlinskii => Hysteresis::PrandtlIshlinskii(
+                HysteresisModel::PrandtlIshlinskii => Hysteresis::PrandtlIshlinskii(Box::new(
                     PrandtlIshlinskii::new(p.hysteresis_ratio, p.hysteresis_span),
-                ),
+                )),
             },
             range: (p.range_min, p.range_max),
             drift_velocity: p.drift_velocity,
