@@ -182,9 +182,11 @@ pub fn simulate(setup: &Setup) -> Result<SimResult, SimError> {
         force_noise: (st.force_noise > 0.0)
             .then(|| Normal::new(0.0, st.force_noise).ok())
             .flatten(),
-        position_noise: (st.position_noise > 0.0)
-            .then(|| Normal::new(0.0, st.position_noise).ok())
-            .flatten(),
+        // σ of the stage reading: σ_pos, plus the resolution's q/√12 when it is modelled as a
+        // noise floor (`stage.resolution_model = noise_equivalent`, MODEL.md §4.3)
+        position_noise: Some(axis.reading_noise(st.position_noise))
+            .filter(|s| *s > 0.0)
+            .and_then(|s| Normal::new(0.0, s).ok()),
         peak_force: 0.0,
     };
     let mut z_cmd = z_b;
