@@ -209,10 +209,11 @@ fn write_scan(scan: &nanopush_instrument::Scan, stem: &Path, what: &str) -> anyh
     let found = nanopush_image::detect(m, &nanopush_image::DetectOptions::default());
     let fig = nanopush_plot::MapFigure {
         title: format!(
-            "tapping-mode image {what}: {}×{} px, {} particles",
+            "tapping-mode image {what}: {}×{} px, {} particle{}",
             m.xres,
             m.yres,
-            found.len()
+            found.len(),
+            if found.len() == 1 { "" } else { "s" }
         ),
         xres: m.xres,
         yres: m.yres,
