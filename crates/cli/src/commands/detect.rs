@@ -152,13 +152,13 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
         );
     } else {
         println!(
-            "{}: channel `{title}`, {}×{} px over {:.3}×{:.3} µm: {} particles",
+            "{}: channel `{title}`, {}×{} px over {:.3}×{:.3} µm: {}",
             args.file.display(),
             map.xres,
             map.yres,
             map.xreal * 1e6,
             map.yreal * 1e6,
-            found.len()
+            super::counted(found.len(), "particle")
         );
         println!(
             "  {:>10} {:>10} {:>10} {:>10} {:>8}",
@@ -178,7 +178,7 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(path) = &args.plot {
         let fig = nanopush_plot::MapFigure {
-            title: format!("{} — {} particles", title, found.len()),
+            title: format!("{} — {}", title, super::counted(found.len(), "particle")),
             xres: map.xres,
             yres: map.yres,
             xreal: map.xreal,

@@ -213,14 +213,17 @@ pub fn run(args: &ImageArgs) -> anyhow::Result<ExitCode> {
                 "scan_time_s": res.scan_time_s,
                 "pixels": request.pixels,
                 "size_m": request.size,
-                "particles_in_field": res.truth.particles.iter().filter(|p| p.in_field).count(),
+                "particles_in_field": super::counted(
+                res.truth.particles.iter().filter(|p| p.in_field).count(),
+                "particle",
+            ),
                 "forces": f,
                 "setpoint_safe": !f.setpoint_moves,
             }))?
         );
     } else {
         println!(
-            "imaged {}×{} px over {:.3}×{:.3} µm ({} particles in the field) in {:.1} s of scan time",
+            "imaged {}×{} px over {:.3}×{:.3} µm ({} in the field) in {:.1} s of scan time",
             request.pixels[0],
             request.pixels[1],
             request.size[0] * 1e6,

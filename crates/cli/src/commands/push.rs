@@ -209,11 +209,10 @@ fn write_scan(scan: &nanopush_instrument::Scan, stem: &Path, what: &str) -> anyh
     let found = nanopush_image::detect(m, &nanopush_image::DetectOptions::default());
     let fig = nanopush_plot::MapFigure {
         title: format!(
-            "tapping-mode image {what}: {}×{} px, {} particle{}",
+            "tapping-mode image {what}: {}×{} px, {}",
             m.xres,
             m.yres,
-            found.len(),
-            if found.len() == 1 { "" } else { "s" }
+            super::counted(found.len(), "particle")
         ),
         xres: m.xres,
         yres: m.yres,
