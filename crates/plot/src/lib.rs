@@ -59,6 +59,11 @@ impl Series {
     }
 }
 
+/// Approximate width of one marker-label character at 14 px, px (for overlap avoidance).
+const MARKER_CHAR_PX: i32 = 8;
+/// Height of one marker-label row, px.
+const MARKER_ROW_PX: i32 = 16;
+
 /// A vertical marker line with a label (an event on a trace).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Marker {
@@ -515,18 +520,43 @@ where
             PathElement::new(vec![(lx, ly), (lx + 20, ly)], color.stroke_width(3))
         });
     }
-    for m in &panel.markers {
+    // labels of markers closer than their text width go one text row lower, so events at
+    // nearly the same abscissa (contact and shearing) stay readable
+    let mut markers: Vec<&Marker> = panel.markers.iter().collect();
+    markers.sort_by(|a, b| a.x.total_cmp(&b.x));
+    let mut placed: Vec<(i32, i32, i32)> = Vec::new(); // (left px, right px, row)
+    for m in markers {
         let (ylo, yhi) = (ch.y_range().start, ch.y_range().end);
         ch.draw_series(std::iter::once(PathElement::new(
             vec![(m.x, ylo), (m.x, yhi)],
             RGBColor(120, 120, 120).stroke_width(1),
         )))
         .map_err(e)?;
-        ch.draw_series(std::iter::once(Text::new(
-            m.label.clone(),
-            (m.x, yhi),
-            (FONT, 14).into_font().color(&RGBColor(60, 60, 60)),
-        )))
+        let line = ch.backend_coord(&(m.x, yhi)).0;
+        let width = MARKER_CHAR_PX * m.label.chars().count() as i32;
+        // a label that would run past the panel's right edge goes to the left of its line
+        let dx = if line + 2 + width > ch.plotting_area().get_pixel_range().0.end {
+            -2 - width
+        } else {
+            2
+        };
+        let (left, right) = (line + dx, line + dx + width);
+        let mut row = 0;
+        while placed
+            .iter()
+            .any(|&(l, r, k)| k == row && left < r + 4 && right > l - 4)
+        {
+            row += 1;
+        }
+        placed.push((left, right, row));
+        ch.draw_series(std::iter::once(
+            EmptyElement::at((m.x, yhi))
+                + Text::new(
+                    m.label.clone(),
+                    (dx, MARKER_ROW_PX * row),
+                    (FONT, 14).into_font().color(&RGBColor(60, 60, 60)),
+                ),
+        ))
         .map_err(e)?;
     }
     if !panel.series.is_empty() {
