@@ -188,3 +188,10 @@ pub struct SimResult {
     /// Solver work.
     pub stats: Stats,
 }
+
+impl SimResult {
+    /// The located events of one kind, in time order.
+    pub fn events_of(&self, kind: EventKind) -> Vec<&Event> {
+        self.events.iter().filter(|e| e.kind == kind).collect()
+    }
+}

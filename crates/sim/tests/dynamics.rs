@@ -77,16 +77,8 @@ fn spring_block_stick_slip_matches_period_and_force_drop() {
     assert!(plant.compliance[(0, 1)].abs() < 1e-9 * plant.compliance[(0, 0)]);
     let r = simulate(&setup).unwrap();
     let (mu, mu_s) = plant.mu_substrate;
-    let shear: Vec<_> = r
-        .events
-        .iter()
-        .filter(|e| e.kind == EventKind::Shearing)
-        .collect();
-    let restick: Vec<_> = r
-        .events
-        .iter()
-        .filter(|e| e.kind == EventKind::Restick)
-        .collect();
+    let shear = r.events_of(EventKind::Shearing);
+    let restick = r.events_of(EventKind::Restick);
     assert!(shear.len() >= 12, "{} shearing events", shear.len());
     let (i, j) = (4, 12);
     let n = shear[i].substrate_normal;

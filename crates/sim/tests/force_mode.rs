@@ -24,19 +24,10 @@ fn late_sliding_forces(r: &SimResult) -> Vec<f64> {
 /// F_ref while the particle keeps sliding: after the transient the force stays within 1 nN.
 #[test]
 fn constant_force_settles_on_a_reachable_reference() {
-    let setup = ScenarioBuilder::new()
-        .set("simulation.strategy=force")
-        .unwrap()
-        .set("simulation.force_reference=50e-9")
-        .unwrap()
-        .set("simulation.force_reference_rule=explicit")
-        .unwrap()
-        .set("stage.resolution=0")
-        .unwrap()
-        .set("stage.hysteresis_ratio=0")
-        .unwrap()
-        .build()
-        .unwrap();
+    let setup = ideal_force_push(&[
+        "simulation.force_reference=50e-9",
+        "simulation.force_reference_rule=explicit",
+    ]);
     let r = simulate(&setup).unwrap();
     assert_eq!(r.summary.outcome, "completed");
     let late = late_sliding_forces(&r);
@@ -63,15 +54,7 @@ fn constant_force_settles_on_a_reachable_reference() {
 /// constant-height push at the pushing height, and the law settles there (ideal stage).
 #[test]
 fn from_trial_reference_is_reached() {
-    let setup = ScenarioBuilder::new()
-        .set("simulation.strategy=force")
-        .unwrap()
-        .set("stage.resolution=0")
-        .unwrap()
-        .set("stage.hysteresis_ratio=0")
-        .unwrap()
-        .build()
-        .unwrap();
+    let setup = ideal_force_push(&[]);
     let f_ref = nanopush_sim::force_reference_of(&setup);
     let lambda = nanopush_physics::pushing::tip_friction_ratio(&setup).lambda;
     let steady =
@@ -88,4 +71,21 @@ fn from_trial_reference_is_reached() {
         mean * 1e9,
         f_ref * 1e9
     );
+}
+
+/// The default scenario as a constant-force push on an ideal stage (no resolution, no
+/// hysteresis), with the extra `KEY=VALUE` settings applied in order.
+fn ideal_force_push(extra: &[&str]) -> nanopush_physics::params::Setup {
+    let mut b = ScenarioBuilder::new();
+    for kv in [
+        "simulation.strategy=force",
+        "stage.resolution=0",
+        "stage.hysteresis_ratio=0",
+    ]
+    .iter()
+    .chain(extra)
+    {
+        b = b.set(kv).unwrap();
+    }
+    b.build().unwrap()
 }

@@ -30,16 +30,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// from the static first slip and the end of travel, where the count of slips may differ by
 /// one between runs).
 fn outputs(r: &SimResult) -> (f64, f64, f64, f64) {
-    let shear: Vec<_> = r
-        .events
-        .iter()
-        .filter(|e| e.kind == EventKind::Shearing)
-        .collect();
-    let restick: Vec<_> = r
-        .events
-        .iter()
-        .filter(|e| e.kind == EventKind::Restick)
-        .collect();
+    let shear = r.events_of(EventKind::Shearing);
+    let restick = r.events_of(EventKind::Restick);
     assert!(shear.len() > 100, "{} slips", shear.len());
     let middle = &shear[10..shear.len() - 10];
     let drop = median(
