@@ -162,8 +162,9 @@ pub struct PushReport {
     /// Largest tared force of the push, N.
     pub max_force_n: f64,
     /// Controller II: peak-to-peak of F − F_ref in steady tracking, N: from the first sample
-    /// after E within max(3σ_F, 1 nN) of F_ref (or across it) to the end of the push (before
-    /// a contact-loss run). `None` for controller I or when F never reached F_ref.
+    /// after E within max(3σ_F, 1 nN) of F_ref (or across it) to the last sample of a tick
+    /// that still advanced the path toward C (not the stop at C, nor a contact-loss run).
+    /// `None` for controller I or when F never reached F_ref.
     pub tracking_pp_n: Option<f64>,
     /// Index range of the push's samples in the probe's trace.
     pub samples: (usize, usize),
@@ -222,19 +223,26 @@ pub fn push_with<I: Instrument>(
     let mut settle = 0usize;
     let mut previous = s.b;
     let margin = (3.0 * s.force_noise).max(1e-9);
+    // samples whose tick still advanced the path point (the push proper, before the stop at C)
+    let mut advancing = 0usize;
+    // furthest set-point along û so far (from B), m
+    let mut furthest = f64::NEG_INFINITY;
     let finish = |probe: &Probe<'_, I>,
                   end,
                   e: Option<(usize, [f64; 2], f64)>,
                   forces: &[f64],
-                  positions: &[[f64; 2]]| {
+                  positions: &[[f64; 2]],
+                  advancing: usize| {
         let last = probe.last.stage_m;
         let travel = along(last);
         let tracking = match (s.z_control, e) {
             (ZControl::Force(law), Some((ie, _, _))) => {
+                // the stop at C is not tracking: the stage decelerates and the push ends
                 let stop = match end {
                     PushEnd::ContactLost { .. } => forces.len().saturating_sub(s.loss_samples),
                     _ => forces.len(),
-                };
+                }
+                .min(advancing);
                 // the window opens once the law has caught the post-peak force: at the first
                 // sample after E within the margin of F_ref, or on the other side of it
                 let errs: Vec<f64> = forces[(ie + 1).min(stop)..stop]
@@ -284,6 +292,7 @@ pub fn push_with<I: Instrument>(
         }
     };
     loop {
+        let advances = path < end_s;
         path = (path + s.step).min(end_s);
         let point = [s.b[0] + path * s.u[0], s.b[1] + path * s.u[1]];
         // the latest sample answers the previous tick's command: compare it with that
@@ -297,7 +306,16 @@ pub fn push_with<I: Instrument>(
         if let (ZControl::Force(law), Some(_)) = (s.z_control, e) {
             z = (z + law.step(probe.last.force_n)).max(s.z_floor);
         }
-        let target = [point[0] + corr[0], point[1] + corr[1], z];
+        // the set-point never moves back along û: a PID correction of a noisy position reading
+        // that pulled the stage back would unload the tip and re-stick the particle (a 7 nm
+        // step back at C dropped the force from 28 to 4 nN in a realistic trial)
+        let mut target = [point[0] + corr[0], point[1] + corr[1], z];
+        let back = furthest - along(target);
+        if back > 0.0 {
+            target[0] += back * s.u[0];
+            target[1] += back * s.u[1];
+        }
+        furthest = along(target);
         let sample = match probe.tick(target, Phase::Push) {
             Ok(x) => x,
             Err(InstrumentError::SafetyViolation { value, limit, .. }) => {
@@ -305,12 +323,15 @@ pub fn push_with<I: Instrument>(
                     value_n: value,
                     limit_n: limit,
                 };
-                return Ok(finish(probe, end, e, &forces, &positions));
+                return Ok(finish(probe, end, e, &forces, &positions, advancing));
             }
             Err(other) => return Err(other),
         };
         forces.push(sample.force_n);
         positions.push([sample.stage_m[0], sample.stage_m[1]]);
+        if advances {
+            advancing = forces.len();
+        }
         let found = detector.push(along(sample.stage_m), sample.force_n);
         // index of a landmark among this push's samples (E may be B itself, just before)
         let local = |i: usize| i.saturating_sub(fed_before).min(positions.len() - 1);
@@ -327,7 +348,7 @@ pub fn push_with<I: Instrument>(
                     d_m: positions[local(d.index)],
                     slipped_off: false,
                 };
-                return Ok(finish(probe, end, e, &forces, &positions));
+                return Ok(finish(probe, end, e, &forces, &positions, advancing));
             }
             _ => {}
         }
@@ -347,7 +368,7 @@ pub fn push_with<I: Instrument>(
                 d_m: positions[positions.len() - 1],
                 slipped_off: true,
             };
-            return Ok(finish(probe, end, e, &forces, &positions));
+            return Ok(finish(probe, end, e, &forces, &positions, advancing));
         }
         let travel = along(sample.stage_m);
         if travel > limit {
@@ -355,11 +376,11 @@ pub fn push_with<I: Instrument>(
                 travel_m: travel,
                 limit_m: limit,
             };
-            return Ok(finish(probe, end, e, &forces, &positions));
+            return Ok(finish(probe, end, e, &forces, &positions, advancing));
         }
         if sample.t_s > s.deadline {
             let end = PushEnd::TimeLimit { t_s: sample.t_s };
-            return Ok(finish(probe, end, e, &forces, &positions));
+            return Ok(finish(probe, end, e, &forces, &positions, advancing));
         }
         if path >= end_s && e.is_none() && end_s < s.distance + s.max_sticking {
             // no shearing peak yet: the particle has not moved, so C moves on with the path
@@ -368,7 +389,14 @@ pub fn push_with<I: Instrument>(
         } else if path >= end_s {
             settle += 1;
             if (travel - end_s).abs() <= s.tolerance || settle > 100 {
-                return Ok(finish(probe, PushEnd::Completed, e, &forces, &positions));
+                return Ok(finish(
+                    probe,
+                    PushEnd::Completed,
+                    e,
+                    &forces,
+                    &positions,
+                    advancing,
+                ));
             }
         }
     }

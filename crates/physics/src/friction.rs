@@ -8,6 +8,9 @@ pub mod slip_weakening;
 
 pub use amontons::{kinetic_force, static_limit};
 pub use bowden_tabor::{bowden_tabor_shear_strength_matching, friction_force};
-pub use slip_weakening::{StickSlip, coefficient, sliding_is_stable, spring_block_stick_slip};
+pub use slip_weakening::{
+    StickSlip, coefficient, equivalent_slip, healed, sliding_is_stable, spring_block_stick_slip,
+    static_coefficient, weakened_fraction,
+};
 
 pub use crate::params::FrictionTransition;

@@ -140,6 +140,12 @@ pub struct FrictionParams {
     pub transition: FrictionTransition,
     /// Slip-weakening length D_c, m (5 nm).
     pub slip_weakening_length: f64,
+    /// How the static friction of the particle–substrate contact recovers after a slip:
+    /// `instant` (re-sticking restores μ_s′ at once, MODEL.md §2.8) or `aging` (it recovers
+    /// over `healing_time`, `friction::slip_weakening::healed`).
+    pub healing: FrictionHealing,
+    /// Healing time τ_h of `healing = "aging"`, s (1 s).
+    pub healing_time: f64,
     /// Rolling-resistance arm ξ, m (1 nm), used when `push.rolling = "on"`.
     pub rolling_arm: f64,
     /// Tangential contact damping ratio ζ_s at the substrate, dimensionless (1).
@@ -575,6 +581,15 @@ option_enum!(
         SlipWeakening,
         /// Instant drop.
         Step
+    }
+);
+option_enum!(
+    /// Recovery of static friction while a contact is stuck (MODEL.md §2.8).
+    FrictionHealing {
+        /// Re-sticking restores the static coefficient at once.
+        Instant,
+        /// The lost static excess recovers as exp(−t/τ_h) with the stick time t.
+        Aging
     }
 );
 option_enum!(

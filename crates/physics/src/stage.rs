@@ -23,7 +23,7 @@ mod plant;
 use crate::params::{HysteresisModel, ResolutionModel, ServoLaw, StageLoop, StageParams};
 use creep::{CreepKernel, CreepModes};
 use hysteresis::{PLAYS, PrandtlIshlinskii};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use plant::ZohPlant;
 use std::f64::consts::PI;
 
@@ -300,6 +300,55 @@ impl StageAxisModel {
     /// valid while κ_I ≪ ω. Source: MODEL.md §4.2.
     pub fn bandwidth_hz(&self) -> f64 {
         self.integral_gain / (2.0 * PI)
+    }
+
+    /// Position jitter of the closed loop at rest, m rms: the true position's answer to white
+    /// sensor noise of σ_n (m rms per servo sample, [`Self::reading_noise`]) through the
+    /// servo, which acts on every fluctuation of the reading.
+    ///
+    /// Equation: per servo period, I' = I − g·(x + n), u = I' − K_P·(x + n) (g = κ_I·T_sv),
+    /// (x, ẋ)' = Φ·(x, ẋ) + Γ·u (the exact ZOH plant), i.e. s' = A·s + B·n with s = (x, ẋ, I).
+    /// The stationary covariance solves the discrete Lyapunov equation P = A·P·Aᵀ + B·Bᵀ·σ_n²
+    /// (here by Smith's doubling), and σ_x = √P₁₁. With x following u (κ_I ≪ ω) it reduces to
+    /// the AR(1) value σ_n·√(g/(2 − g)) = 0.089·σ_n by default; the plant's resonance adds
+    /// ~15 % (0.102·σ_n). Symbols: κ_I integral gain, 1/s; K_P proportional gain; T_sv servo
+    /// period, s; Φ, Γ the plant's ZOH matrices (MODEL.md §4.1).
+    ///
+    /// Why it matters: the jitter is invisible to the stage's own reading (the servo holds the
+    /// reading on the set-point), and it decorrelates within a 10 ms control interval
+    /// (ρ ≈ exp(−κ_I·T_c) = 0.21), so no controller at that interval can cancel it: a tip stuck
+    /// on a particle turns σ_x of the z axis into a force error of |∂F/∂z|·σ_x per sample.
+    /// Validity: closed loop with the servo's integral and P terms (the D term is ignored),
+    /// no dead band (`resolution_model = noise_equivalent` or q = 0), a stable loop. Source:
+    /// MODEL.md §4.1–4.3; the discrete Lyapunov equation and Smith's doubling, e.g. Åström &
+    /// Wittenmark, *Computer-Controlled Systems* (1997) §10.4.
+    pub fn closed_loop_jitter(&self, sensor_noise: f64) -> f64 {
+        let (phi, gamma) = self.plant.matrices();
+        let g = self.integral_gain * self.period;
+        let gp = g + self.proportional_gain;
+        let mut a = Matrix3::new(
+            phi[(0, 0)] - gamma[0] * gp,
+            phi[(0, 1)],
+            gamma[0],
+            phi[(1, 0)] - gamma[1] * gp,
+            phi[(1, 1)],
+            gamma[1],
+            -g,
+            0.0,
+            1.0,
+        );
+        let b = Vector3::new(-gamma[0] * gp, -gamma[1] * gp, -g);
+        let mut p = b * b.transpose();
+        for _ in 0..64 {
+            let next = p + a * p * a.transpose();
+            a *= a;
+            let done = (next[(0, 0)] - p[(0, 0)]).abs() <= 1e-15 * next[(0, 0)];
+            p = next;
+            if done {
+                break;
+            }
+        }
+        sensor_noise * p[(0, 0)].max(0.0).sqrt()
     }
 
     /// Gain margin of the integral loop against the plant resonance, 2ζω/κ_I, dimensionless

@@ -195,6 +195,7 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
         f.slip_weakening_length,
         "m",
     );
+    r.positive(key!(friction.healing_time), f.healing_time, "s");
     r.non_negative(key!(friction.rolling_arm), f.rolling_arm, "m");
     r.non_negative(
         key!(friction.substrate_damping_ratio),

@@ -29,9 +29,15 @@ const NN: f64 = 1e-9;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ParticleMode {
     /// Held by static friction; the tangential spring is anchored at `anchor` (particle y, m).
+    /// The static threshold is μ_s + (μ_s′ − μ_s)·(1 − w(t)), with w the weakened fraction
+    /// `weakened` at the stick time `since`, healed by `friction.healing` (`Plant::substrate_healed`).
     Stick {
         /// Particle centre y at which the stick began, m.
         anchor: f64,
+        /// Weakened fraction w₀ of the static excess when the stick began (0: fresh), –.
+        weakened: f64,
+        /// Time at which the stick began, s.
+        since: f64,
     },
     /// Sliding forward with kinetic friction; `origin` is where the slip began (m), for slip
     /// weakening.
@@ -224,7 +230,7 @@ pub(crate) fn with_angle(mut s: ContactState) -> ContactState {
 /// The particle horizontal-balance residual, N.
 fn balance(plant: &Plant, disc: &Discrete, s: &ContactState) -> f64 {
     match disc.particle {
-        ParticleMode::Stick { anchor } => {
+        ParticleMode::Stick { anchor, .. } => {
             let k_s = mindlin_tangential_stiffness(plant.substrate_pair.g_star, s.substrate_radius);
             s.push.x - k_s * (s.particle.x - anchor)
         }

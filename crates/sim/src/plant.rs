@@ -5,7 +5,9 @@ use nalgebra::{Matrix2, Matrix3, Vector2};
 use nanopush_physics::budget::{ForceBudget, contact_pairs};
 use nanopush_physics::cantilever::Cantilever;
 use nanopush_physics::contact::ContactPair;
-use nanopush_physics::params::{FrictionTransition, PivotPressure, SensorModel, Setup};
+use nanopush_physics::params::{
+    FrictionHealing, FrictionTransition, PivotPressure, SensorModel, Setup,
+};
 
 /// Everything the push dynamics needs that does not change during a run. SI units.
 #[derive(Debug, Clone)]
@@ -30,6 +32,10 @@ pub struct Plant {
     pub transition: FrictionTransition,
     /// Slip-weakening length D_c, m.
     pub weakening_length: f64,
+    /// Static-friction recovery after a slip (`friction.healing`).
+    pub healing: FrictionHealing,
+    /// Healing time τ_h, s (`friction.healing_time`).
+    pub healing_time: f64,
     /// The cantilever.
     pub lever: Cantilever,
     /// Planar (y, z) lab compliance C_lab, m/N.
@@ -82,6 +88,8 @@ impl Plant {
             rolling: setup.push.rolling == nanopush_physics::params::Switch::On,
             rolling_arm: f.rolling_arm,
             weakening_length: f.slip_weakening_length,
+            healing: f.healing,
+            healing_time: f.healing_time,
             tip_mass: lever.effective_mass(),
             damping: lever.damping(),
             lab_compliance: lever.lab_compliance(),
@@ -121,6 +129,37 @@ impl Plant {
             self.mu_substrate.0,
             self.mu_substrate.1,
             slip,
+            self.weakening_length,
+        )
+    }
+
+    /// Weakened fraction w of the substrate contact after the slip `slip` (m) since the last
+    /// stick (`nanopush_physics::friction::weakened_fraction`).
+    pub fn substrate_weakening(&self, slip: f64) -> f64 {
+        nanopush_physics::friction::weakened_fraction(self.transition, slip, self.weakening_length)
+    }
+
+    /// The weakened fraction of a substrate contact that stuck with `weakened` (w₀) at time
+    /// `since` (s), at time `t` (s) (`nanopush_physics::friction::healed`).
+    pub fn substrate_healed(&self, weakened: f64, since: f64, t: f64) -> f64 {
+        nanopush_physics::friction::healed(self.healing, weakened, t - since, self.healing_time)
+    }
+
+    /// Static substrate coefficient of a stuck contact weakened by `weakened` (w):
+    /// μ_s + (μ_s′ − μ_s)·(1 − w).
+    pub fn substrate_static(&self, weakened: f64) -> f64 {
+        nanopush_physics::friction::static_coefficient(
+            self.mu_substrate.0,
+            self.mu_substrate.1,
+            weakened,
+        )
+    }
+
+    /// The slip (m) a new slide starts from when the contact is weakened by `weakened` (w).
+    pub fn substrate_equivalent_slip(&self, weakened: f64) -> f64 {
+        nanopush_physics::friction::equivalent_slip(
+            self.transition,
+            weakened,
             self.weakening_length,
         )
     }

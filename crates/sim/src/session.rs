@@ -471,7 +471,9 @@ impl Guards {
 }
 
 impl ContactSession {
-    fn guards(&self, disc: &Discrete, s: &ContactState) -> Guards {
+    /// The guards of `s` in `disc` at time `t` (s; the age of a stuck contact heals its
+    /// static threshold, `friction.healing`).
+    fn guards(&self, disc: &Discrete, s: &ContactState, t: f64) -> Guards {
         let p = &self.plant;
         Guards {
             tip_cone: match disc.tip {
@@ -480,9 +482,13 @@ impl ContactSession {
             },
             // substrate static limit: shearing from stick, or the rolling particle slipping
             shear: match disc.particle {
-                ParticleMode::Stick { .. } | ParticleMode::Roll { .. } => {
-                    s.push.x.abs() - p.mu_substrate.1 * s.substrate_normal
+                ParticleMode::Stick {
+                    weakened, since, ..
+                } => {
+                    let w = p.substrate_healed(weakened, since, t);
+                    s.push.x.abs() - p.substrate_static(w) * s.substrate_normal
                 }
+                ParticleMode::Roll { .. } => s.push.x.abs() - p.mu_substrate.1 * s.substrate_normal,
                 ParticleMode::Slide { .. } => f64::NEG_INFINITY,
             },
             roll: match disc.particle {
@@ -570,6 +576,8 @@ impl ContactSession {
                     let disc = Discrete {
                         particle: ParticleMode::Stick {
                             anchor: self.particle.x,
+                            weakened: 0.0,
+                            since: tt,
                         },
                         tip,
                     };
@@ -657,7 +665,7 @@ impl ContactSession {
         let candidate = solve(self, &disc, b1, &s0).filter(|s1| !jump(&s0, s1, db));
         // Fired guards and derivative guards.
         let fired = candidate.map(|s1| {
-            let g1 = self.guards(&disc, &s1);
+            let g1 = self.guards(&disc, &s1, t1);
             let restick = matches!(
                 disc.particle,
                 ParticleMode::Slide { .. } | ParticleMode::Roll { .. }
@@ -689,7 +697,7 @@ impl ContactSession {
                     {
                         None => (true, None),
                         Some(s) => {
-                            let g = run.guards(&disc, &s);
+                            let g = run.guards(&disc, &s, t0 + (t1 - t0) * sigma);
                             let deriv = match (disc.particle, disc.tip, fired) {
                                 (
                                     ParticleMode::Slide { .. } | ParticleMode::Roll { .. },
@@ -773,7 +781,7 @@ impl ContactSession {
             }
             return;
         };
-        let g = self.guards(&disc, &next);
+        let g = self.guards(&disc, &next, t);
         if g.lifted > 0.0 {
             self.event(EventKind::Lifted, t, b, Some(&state));
             self.phase = Phase::Lifted;
@@ -809,8 +817,18 @@ impl ContactSession {
             } else {
                 EventKind::Shearing
             };
+            // a healed contact slides on from the slip equivalent to its remaining weakening
+            let slip = match disc.particle {
+                ParticleMode::Stick {
+                    weakened, since, ..
+                } => {
+                    let p = &self.plant;
+                    p.substrate_equivalent_slip(p.substrate_healed(weakened, since, t))
+                }
+                _ => 0.0,
+            };
             disc.particle = ParticleMode::Slide {
-                origin: state.particle.x,
+                origin: state.particle.x - slip,
             };
             self.event(kind, t, b, Some(&state));
             if transition == FrictionTransition::Step {
@@ -822,6 +840,8 @@ impl ContactSession {
         {
             disc.particle = ParticleMode::Stick {
                 anchor: state.particle.x,
+                weakened: self.weakening_at_stop(disc.particle, state.particle.x),
+                since: t,
             };
             self.event(EventKind::Restick, t, b, Some(&state));
         } else if let (TipMode::Slip { .. }, true) = (disc.tip, self.plant.mu_tip.1 > 0.0) {
@@ -840,6 +860,15 @@ impl ContactSession {
                     self.lose_contact(t, b, &state);
                 }
             }
+        }
+    }
+
+    /// The weakened fraction of the substrate contact of a particle in `mode` that stops at
+    /// `x` (particle y, m): from the slip since its slide began; 0 (fresh) after a roll.
+    fn weakening_at_stop(&self, mode: ParticleMode, x: f64) -> f64 {
+        match mode {
+            ParticleMode::Slide { origin } => self.plant.substrate_weakening(x - origin),
+            _ => 0.0,
         }
     }
 
@@ -890,6 +919,8 @@ impl ContactSession {
                 if out.end == DynamicEnd::Restick {
                     disc.particle = ParticleMode::Stick {
                         anchor: out.state.particle.x,
+                        weakened: self.weakening_at_stop(disc.particle, out.state.particle.x),
+                        since: out.t,
                     };
                 }
                 match self.solve_planar(&disc, b_end, guess_from(&out.state)) {
@@ -933,6 +964,8 @@ impl ContactSession {
         let disc = SpatialDiscrete {
             particle: SubstrateMode::Stick {
                 anchor: Vector2::new(p.x, p.y),
+                weakened: 0.0,
+                since: t,
             },
             tip: if self.plant.mu_tip.1 > 0.0 {
                 TipMode::Stick { anchor: theta }
@@ -1000,14 +1033,14 @@ impl ContactSession {
             )
             .filter(|s| (s.particle - from.particle).norm() <= 20.0 * db + 2e-9)
         };
-        let check = |run: &Self, s: &SpatialState| {
-            let g = SpatialGuards::of(&run.plant, &disc, s);
+        let check = |run: &Self, s: &SpatialState, t: f64| {
+            let g = SpatialGuards::of(&run.plant, &disc, s, t);
             let (restick, tip_stick, spin_stop) =
                 spatial::derivative_guards(&run.plant, &disc, &s0, s);
             (g, restick || tip_stick || spin_stop)
         };
         if let Some(s1) = solve(self, b1, &s0, db) {
-            let (g, deriv) = check(self, &s1);
+            let (g, deriv) = check(self, &s1, t1);
             if !g.any() && !deriv {
                 self.phase = Phase::Spatial {
                     disc: spatial::accept(disc, &s1),
@@ -1023,7 +1056,7 @@ impl ContactSession {
             match solve(run, path(sigma), &warm, db * sigma + 1e-12) {
                 None => (true, None),
                 Some(s) => {
-                    let (g, deriv) = check(run, &s);
+                    let (g, deriv) = check(run, &s, t0 + (t1 - t0) * sigma);
                     let hit = g.any() || deriv;
                     if !hit {
                         warm = s;
@@ -1054,7 +1087,7 @@ impl ContactSession {
             self.lose_spatial(t, b, &state);
             return;
         };
-        let g = SpatialGuards::of(&self.plant, &disc, &next);
+        let g = SpatialGuards::of(&self.plant, &disc, &next, t);
         if g.lifted > 0.0 {
             self.spatial_event(EventKind::Lifted, t, b, &state);
             self.phase = Phase::Lifted;
@@ -1078,7 +1111,16 @@ impl ContactSession {
             };
             self.spatial_event(kind, t, b, &state);
         } else if g.shear > 0.0 {
-            disc.particle = SubstrateMode::Slide { prev: p, slid: 0.0 };
+            let slid = match disc.particle {
+                SubstrateMode::Stick {
+                    weakened, since, ..
+                } => {
+                    let pl = &self.plant;
+                    pl.substrate_equivalent_slip(pl.substrate_healed(weakened, since, t))
+                }
+                SubstrateMode::Slide { .. } => 0.0,
+            };
+            disc.particle = SubstrateMode::Slide { prev: p, slid };
             self.spatial_event(EventKind::Shearing, t, b, &state);
         } else if g.spin > 0.0 {
             disc.spin = SpinMode::Spin {
@@ -1088,7 +1130,15 @@ impl ContactSession {
             };
             self.spatial_event(EventKind::SpinStart, t, b, &state);
         } else if restick {
-            disc.particle = SubstrateMode::Stick { anchor: p };
+            let weakened = match disc.particle {
+                SubstrateMode::Slide { slid, .. } => self.plant.substrate_weakening(slid),
+                SubstrateMode::Stick { .. } => 0.0,
+            };
+            disc.particle = SubstrateMode::Stick {
+                anchor: p,
+                weakened,
+                since: t,
+            };
             self.spatial_event(EventKind::Restick, t, b, &state);
         } else if tip_stick {
             disc.tip = TipMode::Stick {

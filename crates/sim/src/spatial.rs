@@ -48,9 +48,14 @@ const NN: f64 = 1e-9;
 pub enum SubstrateMode {
     /// Held by static friction; the isotropic tangential spring is anchored at `anchor`
     /// (particle centre l, s, m).
+    /// The static threshold heals as in the planar model (`ParticleMode::Stick`).
     Stick {
         /// Particle centre (l, s) at which the stick began, m.
         anchor: Vector2<f64>,
+        /// Weakened fraction w₀ of the static excess when the stick began (0: fresh), –.
+        weakened: f64,
+        /// Time at which the stick began, s.
+        since: f64,
     },
     /// Sliding with vector Coulomb friction.
     Slide {
@@ -251,7 +256,7 @@ fn balance(plant: &Plant, disc: &SpatialDiscrete, s: &SpatialState) -> Vector2<f
     let f = s.push_h();
     let p = Vector2::new(s.particle.x, s.particle.y);
     match disc.particle {
-        SubstrateMode::Stick { anchor } => {
+        SubstrateMode::Stick { anchor, .. } => {
             let k_s = mindlin_tangential_stiffness(plant.substrate_pair.g_star, s.substrate_radius);
             (f - (p - anchor) * k_s) / NN
         }
@@ -332,8 +337,8 @@ pub struct SpatialGuards {
 }
 
 impl SpatialGuards {
-    /// Evaluates the guards of `s` in the discrete state `disc`.
-    pub fn of(plant: &Plant, disc: &SpatialDiscrete, s: &SpatialState) -> SpatialGuards {
+    /// Evaluates the guards of `s` in the discrete state `disc` at time `t` (s).
+    pub fn of(plant: &Plant, disc: &SpatialDiscrete, s: &SpatialState, t: f64) -> SpatialGuards {
         let frictionless = plant.mu_tip.1 <= 0.0;
         SpatialGuards {
             tip_cone: match disc.tip {
@@ -343,8 +348,11 @@ impl SpatialGuards {
                 _ => f64::NEG_INFINITY,
             },
             shear: match disc.particle {
-                SubstrateMode::Stick { .. } => {
-                    s.push_h().norm() - plant.mu_substrate.1 * s.substrate_normal
+                SubstrateMode::Stick {
+                    weakened, since, ..
+                } => {
+                    let w = plant.substrate_healed(weakened, since, t);
+                    s.push_h().norm() - plant.substrate_static(w) * s.substrate_normal
                 }
                 SubstrateMode::Slide { .. } => f64::NEG_INFINITY,
             },

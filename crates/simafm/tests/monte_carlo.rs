@@ -1,11 +1,12 @@
 //! CI-sized Monte Carlo of the whole task with the realistic imperfections of MODEL.md §12.2
 //! (`scenarios/realistic.toml`): 20 seeded trials per strategy on the 242 nm particle pushed
 //! 0.87 µm, the ground truth of the simulator as the reference. The floors are what these 20
-//! trials achieve (session 3: 100 % success, true median 7.3 / 6.8 nm, largest 14.8 / 11.5 nm,
-//! force tracking at most 21 nN p-p) with a margin, so a regression of the controller or the
-//! stage model fails the test: success ≥ 90 %, median ≤ 12 nm (the goal is 10 nm over
-//! 200 trials), largest error ≤ 25 nm (inside the seed's 30 nm), and controller II's tracking
-//! ≤ 30 nN (a z law on the steady-sliding gain ran away to 125 nN). The goals are
+//! trials achieve (session 4, with `friction.healing = aging`: 100 % success, force tracking at
+//! most 7.3 nN p-p; session 3 without ageing: 21 nN) with a margin, so a regression of the
+//! controller or the stage or friction model fails the test: success ≥ 90 %, median ≤ 12 nm
+//! (the goal is 10 nm over 200 trials), largest error ≤ 25 nm (inside the seed's
+//! 30 nm), and controller II's tracking ≤ 10 nN (the seed's value; instant healing gives
+//! 21 nN, a z law on the steady-sliding gain ran away to 125 nN). The goals are
 //! measured over 200 trials by `nanopush push --trials 200` and recorded in BENCHMARKS.md.
 
 use nanopush_controller::task::ParticleSelector;
@@ -74,7 +75,7 @@ fn check(strategy: Strategy, min_success: f64, max_median: f64, max_error: f64) 
     let tracking = rows.iter().map(|r| r.2).filter(|t| t.is_finite());
     if strategy == Strategy::Force {
         let pp = tracking.fold(0.0, f64::max);
-        assert!(pp > 0.0 && pp <= 30e-9, "force tracking {pp:e} N p-p");
+        assert!(pp > 0.0 && pp <= 10e-9, "force tracking {pp:e} N p-p");
     } else {
         assert_eq!(tracking.count(), 0, "controller I reports no tracking");
     }

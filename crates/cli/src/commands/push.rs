@@ -56,6 +56,10 @@ pub struct PushArgs {
     /// of at most this much per axis, m (the target moves with it).
     #[arg(long, default_value_t = 100e-9)]
     pub jitter: f64,
+    /// Monte Carlo: run only trial INDEX (0-based, the `index` column of `trials.csv`) of the
+    /// run with this --seed and --jitter, and write everything of it as for a single run.
+    #[arg(long, value_name = "INDEX", conflicts_with = "trials")]
+    pub trial: Option<u64>,
 }
 
 fn parse_pair(text: &str, what: &str) -> anyhow::Result<[f64; 2]> {
@@ -106,15 +110,23 @@ pub fn run(args: &PushArgs) -> anyhow::Result<ExitCode> {
     if args.trials == 0 {
         bail!("--trials 0: allowed 1 or more");
     }
-    if args.trials == 1 {
-        let task = run_simulated_task(&setup, &spec, seed)?;
-        write_task(&setup, &spec, &task, &args.out)?;
+    let single = |setup: &Setup, spec: &TaskSpec, seed: u64| -> anyhow::Result<ExitCode> {
+        let task = run_simulated_task(setup, spec, seed)?;
+        write_task(setup, spec, &task, &args.out)?;
         print_task(&task, &args.out);
-        return Ok(if task.report.success {
+        Ok(if task.report.success {
             ExitCode::SUCCESS
         } else {
             ExitCode::from(1)
-        });
+        })
+    };
+    if let Some(index) = args.trial {
+        // the same trial set-up, spec and seed as row `index` of a Monte Carlo
+        let (s, t, trial_seed) = trial(&setup, &spec, seed, index, args.jitter);
+        return single(&s, &t, trial_seed);
+    }
+    if args.trials == 1 {
+        return single(&setup, &spec, seed);
     }
     let summary = monte_carlo(&setup, &spec, seed, args.trials, args.jitter, &args.out)?;
     print_summary(&summary, &args.out);
@@ -150,8 +162,9 @@ struct ReportJson<'a> {
 const FORCE_TRACKING: &str = "controller II's force tracking error, N, peak-to-peak: in each \
 constant-force push, e_k = F_meas,k - F_ref over the control-tick samples (tared measured force, \
 10 ms apart) from the first sample after the shearing point E that lies within max(3 sigma_F, \
-1 nN) of F_ref or on the other side of it (the force first reaching F_ref) to the end of the \
-push (without the N_loss samples of a contact-loss run); the value is max(e) - min(e), and the \
+1 nN) of F_ref or on the other side of it (the force first reaching F_ref) to the last sample \
+of a tick that still advanced the path toward C (the push proper: not the stage's stop at C, nor \
+the N_loss samples of a contact-loss run); the value is max(e) - min(e), and the \
 task reports the largest over its pushes; null for controller I or when no push reached F_ref";
 
 fn strategy_name(s: Strategy) -> &'static str {

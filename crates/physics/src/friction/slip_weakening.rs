@@ -1,7 +1,7 @@
 //! The static-to-kinetic transition: linear slip weakening or a step, the stability criterion
 //! of a spring-driven contact and the spring-block stick–slip estimates (MODEL.md §2.8, §6.4).
 
-use crate::params::FrictionTransition;
+use crate::params::{FrictionHealing, FrictionTransition};
 
 /// Friction coefficient after the slip u accumulated since the last stick.
 ///
@@ -12,8 +12,10 @@ use crate::params::FrictionTransition;
 /// Symbols: μ kinetic and μ′ static coefficients, dimensionless; u slip, m (a path length,
 /// so u ≤ 0 is treated as no slip); D_c slip-weakening length, m (D_c ≤ 0 gives the step).
 ///
-/// Validity: re-sticking restores μ′ (the caller resets u). A linear weakening law is the
-/// simplest rate-independent friction with a finite weakening distance.
+/// Validity: with `friction.healing = instant` re-sticking restores μ′ (the caller resets
+/// u); with `aging` the caller carries the [`equivalent_slip`] of the [`healed`] state. A
+/// linear weakening law is the simplest rate-independent friction with a finite weakening
+/// distance.
 ///
 /// Source: Ida, J. Geophys. Res. 77, 3796 (1972); Palmer & Rice, Proc. R. Soc. A 332 (1973);
 /// MODEL.md §2.8 (D_c = 5 nm default, a nanopush choice).
@@ -24,19 +26,85 @@ pub fn coefficient(
     slip: f64,
     weakening_length: f64,
 ) -> f64 {
-    let remaining = match transition {
+    let remaining = 1.0 - weakened_fraction(transition, slip, weakening_length);
+    mu_kinetic + (mu_static - mu_kinetic) * remaining
+}
+
+/// The weakened fraction w ∈ [0, 1] of the static excess μ′ − μ after the slip u since the
+/// last stick, so that μ(u) = μ + (μ′ − μ)·(1 − w).
+///
+/// Equations: `slip_weakening`: w = clamp(u/D_c, 0, 1); `step`: w = 1 for u > 0, else 0.
+/// Symbols: u slip, m; D_c slip-weakening length, m (D_c ≤ 0 gives the step).
+/// Validity and source: those of [`coefficient`] (MODEL.md §2.8).
+pub fn weakened_fraction(transition: FrictionTransition, slip: f64, weakening_length: f64) -> f64 {
+    match transition {
         FrictionTransition::SlipWeakening if weakening_length > 0.0 => {
-            (1.0 - slip / weakening_length).clamp(0.0, 1.0)
+            (slip / weakening_length).clamp(0.0, 1.0)
         }
         _ => {
             if slip > 0.0 {
-                0.0
-            } else {
                 1.0
+            } else {
+                0.0
             }
         }
-    };
-    mu_kinetic + (mu_static - mu_kinetic) * remaining
+    }
+}
+
+/// The slip that has weakened the contact by the fraction `weakened` (w, dimensionless):
+/// u = w·D_c with slip weakening, m. With the step transition (or D_c ≤ 0) any slip weakens
+/// fully, so the equivalent slip is 0 (the next slip starts from the threshold found by
+/// [`static_coefficient`]).
+///
+/// Source: the inverse of [`weakened_fraction`] (MODEL.md §2.8).
+pub fn equivalent_slip(
+    transition: FrictionTransition,
+    weakened: f64,
+    weakening_length: f64,
+) -> f64 {
+    match transition {
+        FrictionTransition::SlipWeakening if weakening_length > 0.0 => {
+            weakened.clamp(0.0, 1.0) * weakening_length
+        }
+        _ => 0.0,
+    }
+}
+
+/// The weakened fraction of a contact that re-stuck with the fraction `weakened` (w₀,
+/// dimensionless) after the stick time `stuck_for` (t, s).
+///
+/// Equations:
+/// - `instant`: w(t) = 0 — re-sticking restores μ′ at once (MODEL.md §2.8 as written);
+/// - `aging`: w(t) = w₀·exp(−t/τ_h), τ_h = `healing_time` (s; τ_h ≤ 0 heals at once).
+///
+/// The static threshold of the stuck contact is then [`static_coefficient`]
+/// μ + (μ′ − μ)·(1 − w(t)), and a new slip starts from the [`equivalent_slip`] of w(t).
+///
+/// Validity: a single-time-constant stand-in for the logarithmic ageing of static friction
+/// (μ′ grows as ln t over 0.1–100 s of hold time at silica nano-contacts); it matters when a
+/// sliding contact stops for much less than τ_h — e.g. the millisecond velocity reversals
+/// of a closed-loop stage's position jitter, after which `instant` healing would demand the
+/// full static force again and make the particle stick–slip, which the seed did not see.
+///
+/// Source: Dieterich, J. Geophys. Res. 77, 3690 (1972) (time-dependent static friction);
+/// Li, Tian, Carpick & Szlufarska, Nature 480, 233 (2011) (nanoscale frictional ageing);
+/// the exponential form and τ_h = 1 s default are nanopush choices (`friction.healing`).
+pub fn healed(healing: FrictionHealing, weakened: f64, stuck_for: f64, healing_time: f64) -> f64 {
+    match healing {
+        FrictionHealing::Aging if healing_time > 0.0 => {
+            weakened.clamp(0.0, 1.0) * (-stuck_for.max(0.0) / healing_time).exp()
+        }
+        _ => 0.0,
+    }
+}
+
+/// Static coefficient of a contact whose static excess is weakened by the fraction
+/// `weakened` (w, dimensionless): μ + (μ′ − μ)·(1 − w); μ′ at w = 0.
+///
+/// Symbols: μ kinetic and μ′ static coefficients, dimensionless. Source: MODEL.md §2.8 with
+/// [`healed`].
+pub fn static_coefficient(mu_kinetic: f64, mu_static: f64, weakened: f64) -> f64 {
+    mu_kinetic + (mu_static - mu_kinetic) * (1.0 - weakened.clamp(0.0, 1.0))
 }
 
 /// Whether a contact driven through a spring slides stably under slip weakening.
@@ -131,6 +199,39 @@ mod tests {
             0.3,
             max_relative = 1e-15
         );
+    }
+
+    /// Ageing: after one healing time the weakened fraction is 1/e of its value at the stop,
+    /// so the static threshold is μ + (μ′ − μ)(1 − w₀/e); instant healing gives μ′ at once;
+    /// the equivalent slip inverts the weakening law, so a slip restarts where it stopped.
+    #[test]
+    fn ageing_recovers_the_static_excess_exponentially() {
+        use FrictionHealing::{Aging, Instant};
+        let w0 = weakened_fraction(FrictionTransition::SlipWeakening, 20e-9, DC);
+        assert_eq!(w0, 1.0);
+        assert_eq!(healed(Instant, w0, 1e-6, 1.0), 0.0);
+        assert_eq!(healed(Aging, w0, 0.0, 1.0), 1.0);
+        let w = healed(Aging, w0, 2.0, 2.0);
+        assert_relative_eq!(w, (-1.0f64).exp(), max_relative = 1e-15);
+        assert_relative_eq!(
+            static_coefficient(0.3, 0.4, w),
+            0.3 + 0.1 * (1.0 - (-1.0f64).exp()),
+            max_relative = 1e-15
+        );
+        // τ_h ≤ 0 heals at once; a negative stick time is no stick time
+        assert_eq!(healed(Aging, 0.7, 1e-3, 0.0), 0.0);
+        assert_eq!(healed(Aging, 0.7, -1.0, 1.0), 0.7);
+        // the slip that restarts from w continues the weakening law continuously
+        for w in [0.0, 0.25, 0.6, 1.0] {
+            let u = equivalent_slip(FrictionTransition::SlipWeakening, w, DC);
+            assert_relative_eq!(
+                coefficient(FrictionTransition::SlipWeakening, 0.3, 0.4, u, DC),
+                static_coefficient(0.3, 0.4, w),
+                max_relative = 1e-15
+            );
+        }
+        assert_eq!(equivalent_slip(FrictionTransition::Step, 0.6, DC), 0.0);
+        assert_eq!(weakened_fraction(FrictionTransition::Step, 1e-15, DC), 1.0);
     }
 
     #[test]

@@ -37,6 +37,11 @@ impl ZohPlant {
         }
     }
 
+    /// The ZOH matrices (Φ, Γ) of s_{k+1} = Φ·s_k + Γ·u_k, s = (x in m, ẋ in m/s).
+    pub(super) fn matrices(&self) -> (Matrix2<f64>, Vector2<f64>) {
+        (self.phi, self.gamma)
+    }
+
     /// Advances (x, ẋ) by one period with the command u held, returning the new (x, ẋ).
     pub(super) fn advance(&self, x: f64, v: f64, u: f64) -> (f64, f64) {
         let s = self.phi * Vector2::new(x, v) + self.gamma * u;

@@ -401,3 +401,58 @@ fn prandtl_ishlinskii_loop_is_a_fixed_fraction_of_the_stroke() {
     let (play, _) = loop_half_width(&defaults(), 20e-9);
     close(play, 5e-9, 0.05 * 5e-9);
 }
+
+/// The true position of a closed-loop axis at rest under white sensor noise (σ_n = 1 nm per
+/// servo sample, the realistic σ_pos) jitters by `closed_loop_jitter` (the discrete Lyapunov
+/// solution), to the statistical error of 2·10⁶ samples (~1 %); the reading itself stays on
+/// the set-point to σ_n. With a plant far faster than the servo (x = u), the Lyapunov value is
+/// the AR(1) closed form σ_n·√(κT/(2 − κT)).
+#[test]
+fn closed_loop_jitter_matches_simulation_and_the_ar1_limit() {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let p = StageParams {
+        resolution_model: ResolutionModel::NoiseEquivalent,
+        ..ideal()
+    };
+    let m = StageAxisModel::from_params(&p);
+    let sigma = 1e-9;
+    let x0 = 50e-6;
+    let mut s = StageAxisState::new(x0);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    let noise = Normal::new(0.0, sigma).unwrap();
+    let n = 2_000_000;
+    let (mut sum, mut sum2, mut read) = (0.0, 0.0, 0.0);
+    for _ in 0..20_000 {
+        m.step(&mut s, x0, noise.sample(&mut rng));
+    }
+    for _ in 0..n {
+        let r = m.step(&mut s, x0, noise.sample(&mut rng));
+        let d = m.true_position(&s) - x0;
+        sum += d;
+        sum2 += d * d;
+        read += (r - x0).powi(2);
+    }
+    let mean = sum / n as f64;
+    let rms = (sum2 / n as f64 - mean * mean).sqrt();
+    let expected = m.closed_loop_jitter(sigma);
+    assert!(
+        (rms / expected - 1.0).abs() < 0.03,
+        "jitter {rms:e} m vs Lyapunov {expected:e} m"
+    );
+    let read_rms = (read / n as f64).sqrt();
+    assert!(
+        (read_rms / sigma - 1.0).abs() < 0.02,
+        "reading {read_rms:e} m"
+    );
+    // x = u limit: a 20 kHz, critically damped plant under the same 157 1/s servo
+    let fast = StageAxisModel::from_params(&StageParams {
+        natural_frequency: 20e3,
+        damping_ratio: 1.0,
+        ..p.clone()
+    });
+    let g: f64 = 157.08 * 1e-4;
+    let ar1 = sigma * (g / (2.0 - g)).sqrt();
+    let lyap = fast.closed_loop_jitter(sigma);
+    assert!((lyap / ar1 - 1.0).abs() < 0.01, "{lyap:e} vs AR(1) {ar1:e}");
+}
