@@ -162,7 +162,8 @@ pub struct PushReport {
     /// Largest tared force of the push, N.
     pub max_force_n: f64,
     /// Controller II: peak-to-peak of F − F_ref in steady tracking, N: from the first sample
-    /// after E within max(3σ_F, 1 nN) of F_ref (or across it) to the last sample of a tick
+    /// after E across F_ref (or, if the force never crosses it, the first within
+    /// max(3σ_F, 1 nN) of it) to the last sample of a tick
     /// that still advanced the path toward C (not the stop at C, nor a contact-loss run).
     /// `None` for controller I or when F never reached F_ref.
     pub tracking_pp_n: Option<f64>,
@@ -243,15 +244,21 @@ pub fn push_with<I: Instrument>(
                     _ => forces.len(),
                 }
                 .min(advancing);
-                // the window opens once the law has caught the post-peak force: at the first
-                // sample after E within the margin of F_ref, or on the other side of it
+                // the window opens once the law has brought the post-peak force to F_ref: at
+                // the first sample after E on the other side of it, or, for a force that
+                // approaches it without crossing, the first within the margin (a noisy sample
+                // within the margin while the force still converges is not yet tracking)
                 let errs: Vec<f64> = forces[(ie + 1).min(stop)..stop]
                     .iter()
                     .map(|f| f - law.reference)
                     .collect();
                 let i0 = errs
                     .first()
-                    .and_then(|&x0| errs.iter().position(|&x| x.abs() <= margin || x * x0 < 0.0))
+                    .and_then(|&x0| {
+                        errs.iter()
+                            .position(|&x| x * x0 < 0.0)
+                            .or_else(|| errs.iter().position(|&x| x.abs() <= margin))
+                    })
                     .unwrap_or(errs.len());
                 peak_to_peak(&errs[i0..])
             }

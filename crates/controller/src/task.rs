@@ -158,6 +158,8 @@ pub struct TaskReport {
     /// Controller II: the largest peak-to-peak tracking error of a push, N (None for
     /// controller I).
     pub force_tracking_pp_n: Option<f64>,
+    /// Controller II: the force reference F_ref its z law tracked, N (None for controller I).
+    pub force_reference_n: Option<f64>,
     /// Instrument time of the whole task, s.
     pub instrument_time_s: f64,
     /// The particle chosen in the first image (stage x, y, m) and its radius R_est, m.
@@ -665,6 +667,7 @@ pub fn run_task_with<I: Instrument>(
         stage_push_distance_m: stage_distance,
         max_normal_force_n: max_force,
         force_tracking_pp_n: tracking,
+        force_reference_n: (spec.strategy == Strategy::Force).then_some(spec.force_reference),
         instrument_time_s: t_end - ctx.t0,
         initial_particle_m: initial,
         final_particle_m: last,

@@ -145,6 +145,8 @@ struct ReportJson<'a> {
     stage_push_distance_m: f64,
     max_normal_force_n: f64,
     force_tracking_pp_n: Option<f64>,
+    /// Controller II's force reference F_ref, N (null for controller I).
+    force_reference_n: Option<f64>,
     /// How `force_tracking_pp_n` is computed (text).
     force_tracking_description: &'static str,
     instrument_time_s: f64,
@@ -161,8 +163,9 @@ struct ReportJson<'a> {
 /// (`nanopush_controller::push::PushReport::tracking_pp_n`).
 const FORCE_TRACKING: &str = "controller II's force tracking error, N, peak-to-peak: in each \
 constant-force push, e_k = F_meas,k - F_ref over the control-tick samples (tared measured force, \
-10 ms apart) from the first sample after the shearing point E that lies within max(3 sigma_F, \
-1 nN) of F_ref or on the other side of it (the force first reaching F_ref) to the last sample \
+10 ms apart) from the first sample after the shearing point E on the other side of F_ref (the \
+force first reaching F_ref; if it never crosses, the first sample within max(3 sigma_F, 1 nN) \
+of F_ref) to the last sample \
 of a tick that still advanced the path toward C (the push proper: not the stage's stop at C, nor \
 the N_loss samples of a contact-loss run); the value is max(e) - min(e), and the \
 task reports the largest over its pushes; null for controller I or when no push reached F_ref";
@@ -194,6 +197,7 @@ pub fn write_task(
         stage_push_distance_m: r.stage_push_distance_m,
         max_normal_force_n: r.max_normal_force_n,
         force_tracking_pp_n: r.force_tracking_pp_n,
+        force_reference_n: r.force_reference_n,
         force_tracking_description: FORCE_TRACKING,
         instrument_time_s: r.instrument_time_s,
         strategy: strategy_name(spec.strategy),
