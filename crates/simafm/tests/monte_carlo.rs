@@ -1,12 +1,13 @@
 //! CI-sized Monte Carlo of the whole task with the realistic imperfections of MODEL.md §12.2
 //! (`scenarios/realistic.toml`): 20 seeded trials per strategy on the 242 nm particle pushed
 //! 0.87 µm, the ground truth of the simulator as the reference. The floors are what these 20
-//! trials achieve (session 4, with `friction.healing = aging`: 100 % success, force tracking at
-//! most 7.3 nN p-p; session 3 without ageing: 21 nN) with a margin, so a regression of the
-//! controller or the stage or friction model fails the test: success ≥ 90 %, median ≤ 12 nm
-//! (the goal is 10 nm over 200 trials), largest error ≤ 25 nm (inside the seed's
-//! 30 nm), and controller II's tracking ≤ 10 nN (the seed's value; instant healing gives
-//! 21 nN, a z law on the steady-sliding gain ran away to 125 nN). The goals are
+//! trials achieve (session 4, with `friction.healing = aging` and the scenario's 7.1 N/m lever:
+//! 100 % success, force tracking at most 4.2 nN p-p; 21 nN with instant healing and the
+//! 16.9 N/m lever) with a margin, so a regression of the controller or the stage, friction or
+//! lever model fails the test: success ≥ 90 %, median ≤ 12 nm (the goal is 10 nm over
+//! 200 trials), largest error ≤ 25 nm (inside the seed's 30 nm), and controller II's tracking
+//! ≤ 6 nN (the goal is 5 nN; the 16.9 N/m lever gives 7.3 nN, instant healing 21 nN,
+//! a z law on the steady-sliding gain ran away to 125 nN). The goals are
 //! measured over 200 trials by `nanopush push --trials 200` and recorded in BENCHMARKS.md.
 
 use nanopush_controller::task::ParticleSelector;
@@ -75,7 +76,7 @@ fn check(strategy: Strategy, min_success: f64, max_median: f64, max_error: f64) 
     let tracking = rows.iter().map(|r| r.2).filter(|t| t.is_finite());
     if strategy == Strategy::Force {
         let pp = tracking.fold(0.0, f64::max);
-        assert!(pp > 0.0 && pp <= 10e-9, "force tracking {pp:e} N p-p");
+        assert!(pp > 0.0 && pp <= 6e-9, "force tracking {pp:e} N p-p");
     } else {
         assert_eq!(tracking.count(), 0, "controller I reports no tracking");
     }
