@@ -11,7 +11,14 @@ use nanopush_sim::{ContactSession, EventKind};
 /// fully weakened, w₀ = 1), backs the base off 3 nm (the particle re-sticks), holds it for
 /// `hold` s and pushes on. Returns (t_restick, t_shear, F_p,y/N_s at the second shearing).
 fn stop_and_go(healing: &str, healing_time: f64, hold: f64) -> (f64, f64, f64) {
+    stop_and_go_in("planar", healing, healing_time, hold)
+}
+
+/// [`stop_and_go`] in `simulation.model = model`.
+fn stop_and_go_in(model: &str, healing: &str, healing_time: f64, hold: f64) -> (f64, f64, f64) {
     let setup = ScenarioBuilder::new()
+        .set(&format!("simulation.model=\"{model}\""))
+        .unwrap()
         .set(&format!("friction.healing=\"{healing}\""))
         .unwrap()
         .set(&format!("friction.healing_time={healing_time}"))
@@ -88,4 +95,25 @@ fn ageing_heals_the_threshold_exponentially_with_the_stick_time() {
     assert!(brief < 0.31, "a millisecond stop barely heals: μ {brief}");
     let (_, _, long) = stop_and_go("aging", 0.05, 1.0);
     assert!(long > 0.399, "a stop of 20 τ_h heals fully: μ {long}");
+}
+
+/// The spatial model heals its substrate contact by the same law (a centred push).
+#[test]
+fn the_spatial_model_heals_by_the_same_law() {
+    for (healing, tau, hold) in [
+        ("instant", 1.0, 0.1),
+        ("aging", 1.0, 0.0),
+        ("aging", 0.2, 0.5),
+    ] {
+        let (t_stick, t_shear, mu) = stop_and_go_in("spatial", healing, tau, hold);
+        let w = match healing {
+            "instant" => 0.0,
+            _ => healed(FrictionHealing::Aging, 1.0, t_shear - t_stick, tau),
+        };
+        let expected = static_coefficient(0.3, 0.4, w);
+        assert!(
+            (mu - expected).abs() < 1e-4,
+            "{healing}, τ_h {tau} s: μ {mu} vs closed form {expected}"
+        );
+    }
 }
