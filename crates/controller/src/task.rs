@@ -206,12 +206,14 @@ pub enum TaskError {
         allowed: String,
     },
     /// The selected particle is not in the first image.
-    #[error("no particle {selector} in the first image ({found} detected)")]
+    #[error("no particle {selector} in the first image ({found} detected{detail})")]
     ParticleNotFound {
         /// The selector as text.
         selector: String,
         /// Number of detections.
         found: usize,
+        /// Where the nearest detection is and what "near" means (text, may be empty).
+        detail: String,
     },
     /// A planned point leaves the stage range.
     #[error("planned {what} ({x:e}, {y:e}) m leaves the stage range")]
@@ -442,6 +444,21 @@ pub fn run_task_with<I: Instrument>(
             ParticleSelector::Index(i) => format!("#{i}"),
         },
         found: found.len(),
+        detail: match req.particle {
+            ParticleSelector::Position(at) => nearest(&found, at, f64::INFINITY)
+                .map(|p| {
+                    format!(
+                        "; the nearest at ({:.4e}, {:.4e}) m is {:.0} nm away, and a particle is \
+                         selected within 2·R_est + 100 nm = {:.0} nm of the position",
+                        p.x,
+                        p.y,
+                        (p.x - at[0]).hypot(p.y - at[1]) * 1e9,
+                        (2.0 * p.radius + 100e-9) * 1e9
+                    )
+                })
+                .unwrap_or_default(),
+            ParticleSelector::Index(_) => "; indices start at 0".to_string(),
+        },
     })?;
     let initial = [chosen.x, chosen.y, chosen.radius];
     let mut current = chosen;

@@ -6,6 +6,7 @@ use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use nanopush_controller::probe::Phase;
+use nanopush_controller::push::{ContactOutcome, PushEnd};
 use nanopush_controller::task::{Outcome, ParticleSelector, TaskReport};
 use nanopush_io::Table;
 use nanopush_physics::params::{Setup, Strategy};
@@ -35,7 +36,7 @@ pub struct PushArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// The particle: its stage position `X,Y` (m) or its index in the first image's detections.
-    #[arg(long, value_name = "X,Y|INDEX")]
+    #[arg(long, value_name = "X,Y|INDEX", allow_hyphen_values = true)]
     pub particle: String,
     /// Target position `X,Y`, stage coordinates, m.
     #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
@@ -54,7 +55,7 @@ pub struct PushArgs {
     pub seed: Option<u64>,
     /// Monte Carlo: the sample layout of each trial is translated by a uniform random offset
     /// of at most this much per axis, m (the target moves with it).
-    #[arg(long, default_value_t = 100e-9)]
+    #[arg(long, default_value_t = 100e-9, allow_hyphen_values = true)]
     pub jitter: f64,
     /// Monte Carlo: run only trial INDEX (0-based, the `index` column of `trials.csv`) of the
     /// run with this --seed and --jitter, and write everything of it as for a single run.
@@ -84,10 +85,13 @@ pub fn parse_particle(text: &str) -> anyhow::Result<ParticleSelector> {
     if text.contains(',') {
         Ok(ParticleSelector::Position(parse_pair(text, "particle")?))
     } else {
-        let i = text.trim().parse::<usize>().with_context(|| {
-            format!("--particle `{text}`: expected X,Y in metres or a detection index (0, 1, ...)")
-        })?;
-        Ok(ParticleSelector::Index(i))
+        match text.trim().parse::<usize>() {
+            Ok(i) => Ok(ParticleSelector::Index(i)),
+            Err(_) => bail!(
+                "--particle `{text}`: expected a stage position X,Y in metres (two numbers and a \
+                 comma, e.g. 1.25e-6,1.25e-6) or a detection index 0, 1, ..."
+            ),
+        }
     }
 }
 
@@ -328,13 +332,13 @@ fn trace_table(task: &SimTask) -> Table {
         t.push_f64(
             "true_particle_x_m",
             "m",
-            "true centre x of the pushed particle (simulator)",
+            "true centre x of the pushed particle (simulator, substrate frame: stage + drift)",
             xs,
         );
         t.push_f64(
             "true_particle_y_m",
             "m",
-            "true centre y of the pushed particle (simulator)",
+            "true centre y of the pushed particle (simulator, substrate frame: stage + drift)",
             ys,
         );
     }
@@ -363,7 +367,7 @@ fn force_figure(r: &TaskReport) -> Figure {
         ));
     }
     Figure {
-        title: format!("Pushing task: {:?}", r.outcome),
+        title: format!("Pushing task: {}", outcome_name(r.outcome)),
         panels: vec![force, pos],
         width: 1000,
         panel_height: 380,
@@ -372,12 +376,12 @@ fn force_figure(r: &TaskReport) -> Figure {
 
 fn report_md(spec: &TaskSpec, task: &SimTask) -> String {
     let r = &task.report;
-    let nm = |v: f64| format!("{:.1} nm", v * 1e9);
+    let nm = nm_or_lost;
     let mut s = String::new();
     s.push_str("# nanopush pushing task\n\n");
     s.push_str(&format!(
-        "- outcome: **{:?}** (success: {})\n- strategy: {}\n- target: ({:.4}, {:.4}) µm\n",
-        r.outcome,
+        "- outcome: **{}** (success: {})\n- strategy: {}\n- target: ({:.4}, {:.4}) µm\n",
+        outcome_name(r.outcome),
         r.success,
         strategy_name(spec.strategy),
         spec.target[0] * 1e6,
@@ -398,7 +402,11 @@ fn report_md(spec: &TaskSpec, task: &SimTask) -> String {
         "- largest normal force: {:.1} nN; force tracking (peak-to-peak): {}\n",
         r.max_normal_force_n * 1e9,
         match (r.force_tracking_pp_n, spec.strategy) {
-            (Some(v), _) => format!("{:.1} nN", v * 1e9),
+            (Some(v), _) => format!(
+                "{:.1} nN (F_ref {:.1} nN)",
+                v * 1e9,
+                r.force_reference_n.unwrap_or(f64::NAN) * 1e9
+            ),
             (None, Strategy::Height) => "n/a (constant height)".to_string(),
             (None, Strategy::Force) => "not measured (F_ref never reached)".to_string(),
         }
@@ -412,35 +420,105 @@ fn report_md(spec: &TaskSpec, task: &SimTask) -> String {
     );
     s.push_str("## Force trace\n\n![force](force.svg)\n\n");
     s.push_str(
-        "## Attempts\n\n| # | P (µm) | A (µm) | contact | push end |\n|---|---|---|---|---|\n",
+        "## Attempts\n\nP: the particle centre the push was planned on; A: the approach point; \
+         B: the contact point (stage x, y, µm); travel: stage travel after the shearing point E.\n\n\
+         | # | P (µm) | A (µm) | pushing height z (µm) | contact B | push end | travel (nm) | max force (nN) |\n\
+         |---|---|---|---|---|---|---|---|\n",
     );
     for (i, a) in r.attempts.iter().enumerate() {
+        let um = |p: [f64; 2]| format!("({:.4}, {:.4})", p[0] * 1e6, p[1] * 1e6);
+        let contact = match a.contact {
+            ContactOutcome::Contact { b_m, force_n, .. } => {
+                format!("{} at {:.1} nN", um(b_m), force_n * 1e9)
+            }
+            ContactOutcome::NoContact { travel_m } => {
+                format!("none within {:.0} nm", travel_m * 1e9)
+            }
+        };
+        let (end, travel, force) = match &a.push {
+            None => ("-".to_string(), "-".to_string(), "-".to_string()),
+            Some(p) => (
+                push_end_text(&p.end),
+                format!("{:.0}", p.travel_after_shear_m * 1e9),
+                format!("{:.1}", p.max_force_n * 1e9),
+            ),
+        };
         s.push_str(&format!(
-            "| {} | ({:.4}, {:.4}) | ({:.4}, {:.4}) | {:?} | {} |\n",
+            "| {} | {} | {} | {:.4} | {} | {} | {} | {} |\n",
             i,
-            a.particle_m[0] * 1e6,
-            a.particle_m[1] * 1e6,
-            a.start_m[0] * 1e6,
-            a.start_m[1] * 1e6,
-            a.contact,
-            a.push
-                .as_ref()
-                .map_or("-".to_string(), |p| format!("{:?}", p.end))
+            um(a.particle_m),
+            um(a.start_m),
+            a.push_z_m * 1e6,
+            contact,
+            end,
+            travel,
+            force
         ));
     }
     s
+}
+
+/// The `report.json` name of an outcome (snake case, e.g. `lost_particle`), used in every
+/// file and printout.
+fn outcome_name(o: Outcome) -> String {
+    serde_json::to_value(o)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_owned))
+        .unwrap_or_else(|| format!("{o:?}"))
+}
+
+/// How a push ended, for people.
+fn push_end_text(end: &PushEnd) -> String {
+    match *end {
+        PushEnd::Completed => "completed".to_string(),
+        PushEnd::ContactLost { d_m, slipped_off } => format!(
+            "contact lost at D ({:.4}, {:.4}) µm{}",
+            d_m[0] * 1e6,
+            d_m[1] * 1e6,
+            if slipped_off { ", tip slipped off" } else { "" }
+        ),
+        PushEnd::ForceLimit { value_n, limit_n } => format!(
+            "force limit: {:.1} nN > {:.1} nN",
+            value_n * 1e9,
+            limit_n * 1e9
+        ),
+        PushEnd::TravelLimit { travel_m, limit_m } => format!(
+            "travel limit: {:.0} nm > {:.0} nm",
+            travel_m * 1e9,
+            limit_m * 1e9
+        ),
+        PushEnd::TimeLimit { t_s } => format!("time limit at {t_s:.1} s"),
+    }
+}
+
+/// "1 retry" / "N retries".
+fn retries_text(n: u32) -> String {
+    if n == 1 {
+        "1 retry".to_string()
+    } else {
+        format!("{n} retries")
+    }
+}
+
+/// A length in nm with one decimal, or "not found" for NaN (a particle lost from the image).
+fn nm_or_lost(v: f64) -> String {
+    if v.is_finite() {
+        format!("{:.1} nm", v * 1e9)
+    } else {
+        "not found".to_string()
+    }
 }
 
 /// Prints one task's summary.
 pub fn print_task(task: &SimTask, dir: &Path) {
     let r = &task.report;
     println!(
-        "push: {:?} after {} retries; final error {:.1} nm (image), {:.1} nm (true); \
-         max force {:.1} nN; instrument time {:.1} s",
-        r.outcome,
-        r.retries,
-        r.final_error_m * 1e9,
-        task.true_error_m * 1e9,
+        "push: {} after {}; final error {} (image), {} (true); max force {:.1} nN; \
+         instrument time {:.1} s",
+        outcome_name(r.outcome),
+        retries_text(r.retries),
+        nm_or_lost(r.final_error_m),
+        nm_or_lost(task.true_error_m),
         r.max_normal_force_n * 1e9,
         r.instrument_time_s
     );
@@ -480,8 +558,11 @@ pub struct McSummary {
     final_error_max_m: f64,
     true_error_median_m: f64,
     true_error_p95_m: f64,
+    true_error_max_m: f64,
     retries_mean: f64,
     retries_max: u32,
+    force_tracking_pp_median_n: Option<f64>,
+    force_tracking_pp_p95_n: Option<f64>,
     force_tracking_pp_max_n: Option<f64>,
     max_normal_force_n: f64,
     outcomes: std::collections::BTreeMap<String, usize>,
@@ -519,8 +600,11 @@ fn summarise(rows: &[TrialRow], strategy: Strategy) -> McSummary {
         final_error_max_m: err.last().copied().unwrap_or(f64::NAN),
         true_error_median_m: quantile(&truth, 0.5),
         true_error_p95_m: quantile(&truth, 0.95),
+        true_error_max_m: truth.last().copied().unwrap_or(f64::NAN),
         retries_mean: rows.iter().map(|r| f64::from(r.retries)).sum::<f64>() / n,
         retries_max: rows.iter().map(|r| r.retries).max().unwrap_or(0),
+        force_tracking_pp_median_n: (!pp.is_empty()).then(|| quantile(&pp, 0.5)),
+        force_tracking_pp_p95_n: (!pp.is_empty()).then(|| quantile(&pp, 0.95)),
         force_tracking_pp_max_n: pp.last().copied(),
         max_normal_force_n: rows
             .iter()
@@ -664,7 +748,7 @@ fn row_of(index: u64, seed: u64, task: &SimTask) -> TrialRow {
         index,
         seed,
         success: r.success,
-        outcome: format!("{:?}", r.outcome),
+        outcome: outcome_name(r.outcome),
         final_error_m: r.final_error_m,
         true_final_error_m: task.true_error_m,
         retries: r.retries,
@@ -683,7 +767,7 @@ fn fault_row(index: u64, seed: u64, e: &nanopush_simafm::harness::HarnessError) 
         index,
         seed,
         success: false,
-        outcome: "Fault".into(),
+        outcome: "fault".into(),
         final_error_m: f64::NAN,
         true_final_error_m: f64::NAN,
         retries: 0,
@@ -697,7 +781,8 @@ fn fault_row(index: u64, seed: u64, e: &nanopush_simafm::harness::HarnessError) 
 fn print_summary(s: &McSummary, dir: &Path) {
     println!(
         "{} trials ({}): success {:.1} %; final error median {:.1} nm, 95th percentile {:.1} nm, \
-         max {:.1} nm (true: median {:.1} nm, 95th {:.1} nm); retries mean {:.2}, max {}",
+         max {:.1} nm (true: median {:.1} nm, 95th {:.1} nm, max {:.1} nm); retries mean {:.2}, \
+         max {}",
         s.trials,
         s.strategy,
         s.success_rate * 100.0,
@@ -706,12 +791,23 @@ fn print_summary(s: &McSummary, dir: &Path) {
         s.final_error_max_m * 1e9,
         s.true_error_median_m * 1e9,
         s.true_error_p95_m * 1e9,
+        s.true_error_max_m * 1e9,
         s.retries_mean,
         s.retries_max
     );
-    if let Some(pp) = s.force_tracking_pp_max_n {
-        println!("force tracking: worst peak-to-peak {:.1} nN", pp * 1e9);
+    if let (Some(med), Some(p95), Some(max)) = (
+        s.force_tracking_pp_median_n,
+        s.force_tracking_pp_p95_n,
+        s.force_tracking_pp_max_n,
+    ) {
+        println!(
+            "force tracking peak-to-peak: median {:.2} nN, 95th percentile {:.2} nN, max {:.2} nN",
+            med * 1e9,
+            p95 * 1e9,
+            max * 1e9
+        );
     }
-    println!("outcomes: {:?}", s.outcomes);
+    let outcomes: Vec<String> = s.outcomes.iter().map(|(k, n)| format!("{k} {n}")).collect();
+    println!("outcomes: {}", outcomes.join(", "));
     println!("wrote {0}/trials.csv, {0}/summary.json", dir.display());
 }
