@@ -664,6 +664,14 @@ pub fn monte_carlo(
     }
     let finished: std::collections::HashSet<u64> = done.iter().map(|r| r.index).collect();
     let todo: Vec<u64> = (0..trials).filter(|i| !finished.contains(i)).collect();
+    if !finished.is_empty() {
+        eprintln!(
+            "{} of {trials} trials already in {}; running the other {}",
+            finished.len(),
+            path.display(),
+            todo.len()
+        );
+    }
     let new_file = done.is_empty();
     let file = std::fs::OpenOptions::new()
         .create(true)
