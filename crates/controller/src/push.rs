@@ -163,9 +163,9 @@ pub struct PushReport {
     pub max_force_n: f64,
     /// Controller II: peak-to-peak of F − F_ref in steady tracking, N: from the first sample
     /// after E across F_ref (or, if the force never crosses it, the first within
-    /// max(3σ_F, 1 nN) of it) to the last sample of a tick
-    /// that still advanced the path toward C (not the stop at C, nor a contact-loss run).
-    /// `None` for controller I or when F never reached F_ref.
+    /// max(3σ_F, 1 nN) of it) to the last sample of a tick that still advanced the path
+    /// toward C (not the stop at C, nor a contact-loss run). `None` for controller I or when
+    /// F never reached F_ref.
     pub tracking_pp_n: Option<f64>,
     /// Index range of the push's samples in the probe's trace.
     pub samples: (usize, usize),
@@ -315,7 +315,8 @@ pub fn push_with<I: Instrument>(
         }
         // the set-point never moves back along û: a PID correction of a noisy position reading
         // that pulled the stage back would unload the tip and re-stick the particle (a 7 nm
-        // step back at C dropped the force from 28 to 4 nN in a realistic trial)
+        // step back at C dropped the force from 28 to 4 nN in a realistic trial); an overshoot
+        // past C stays, as pulling the tip back would not pull the particle back
         let mut target = [point[0] + corr[0], point[1] + corr[1], z];
         let back = furthest - along(target);
         if back > 0.0 {
