@@ -155,11 +155,13 @@ impl Plant {
         )
     }
 
-    /// The slip (m) a new slide starts from when the contact is weakened by `weakened` (w).
-    pub fn substrate_equivalent_slip(&self, weakened: f64) -> f64 {
+    /// The slip (m) a slide starting at time `t` (s) starts from, for a contact that stuck
+    /// with the weakening `weakened` (w₀) at `since` (s): the equivalent slip of its healed
+    /// weakening, so that μ is continuous (`nanopush_physics::friction::equivalent_slip`).
+    pub fn substrate_restart_slip(&self, weakened: f64, since: f64, t: f64) -> f64 {
         nanopush_physics::friction::equivalent_slip(
             self.transition,
-            weakened,
+            self.substrate_healed(weakened, since, t),
             self.weakening_length,
         )
     }

@@ -821,10 +821,7 @@ impl ContactSession {
             let slip = match disc.particle {
                 ParticleMode::Stick {
                     weakened, since, ..
-                } => {
-                    let p = &self.plant;
-                    p.substrate_equivalent_slip(p.substrate_healed(weakened, since, t))
-                }
+                } => self.plant.substrate_restart_slip(weakened, since, t),
                 _ => 0.0,
             };
             disc.particle = ParticleMode::Slide {
@@ -1114,10 +1111,7 @@ impl ContactSession {
             let slid = match disc.particle {
                 SubstrateMode::Stick {
                     weakened, since, ..
-                } => {
-                    let pl = &self.plant;
-                    pl.substrate_equivalent_slip(pl.substrate_healed(weakened, since, t))
-                }
+                } => self.plant.substrate_restart_slip(weakened, since, t),
                 SubstrateMode::Slide { .. } => 0.0,
             };
             disc.particle = SubstrateMode::Slide { prev: p, slid };
