@@ -59,18 +59,13 @@ fn predictive_display_tracks_the_default_sliding_push_within_10_nm() {
 #[test]
 fn analyze_json_of_a_simulated_push() {
     let dir = tmp("json");
-    let out = nanopush(&[
+    nanopush_ok(&[
         "simulate",
         "--out",
         s(&dir),
         "--set",
         "stage.force_noise=0.3e-9",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     let time_of = |kind: &str| {

@@ -153,12 +153,7 @@ fn forces_plot_writes_svg_and_png() {
     std::fs::create_dir_all(&dir).unwrap();
     for ext in ["svg", "png"] {
         let path = dir.join(format!("f.{ext}"));
-        let out = nanopush(&["forces", "--plot", path.to_str().unwrap()]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        nanopush_ok(&["forces", "--plot", path.to_str().unwrap()]);
         assert!(std::fs::metadata(&path).unwrap().len() > 1000);
     }
 }

@@ -12,21 +12,11 @@ fn five_hundred_noisy_traces_meet_the_accuracy_targets() {
     let _ = std::fs::remove_dir_all(&dir);
     let d = dir.to_str().unwrap();
     // a first, partial run, then the full set resumes from it
-    let out = nanopush(&["dataset", "--out", d, "--n", "20", "--seed", "1", "--quiet"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    nanopush_ok(&["dataset", "--out", d, "--n", "20", "--seed", "1", "--quiet"]);
     let first = std::fs::read(dir.join("trace_00007.csv")).unwrap();
-    let out = nanopush(&[
+    let out = nanopush_ok(&[
         "dataset", "--out", d, "--n", "500", "--seed", "1", "--quiet",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains("480 traces") && text.contains("20 resumed"),

@@ -26,8 +26,7 @@ fn run_image(out: &Path, extra: &[&str]) -> String {
     let mut args = vec!["image", "--out", out.to_str().unwrap()];
     args.extend(FAST);
     args.extend(extra);
-    let o = nanopush(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = nanopush_ok(&args);
     String::from_utf8(o.stdout).unwrap()
 }
 
@@ -178,14 +177,13 @@ fn approach_curve_solves_periodic_orbits_unless_told_to_settle() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("approach.json")).unwrap()).unwrap()
     };
     let shot = temp_dir("approach-shoot");
-    let o = nanopush(&[
+    let o = nanopush_ok(&[
         "approach-curve",
         "--step-nm",
         "5",
         "--out",
         shot.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("periodic orbits by shooting"), "{stdout}");
     assert!(shot.join("approach.csv").exists());
@@ -199,7 +197,7 @@ fn approach_curve_solves_periodic_orbits_unless_told_to_settle() {
     assert!((d_sp - 90e-9).abs() < 5e-9, "{d_sp}");
     // --settle: MODEL.md §9.2 as written, no shooting
     let settled = temp_dir("approach-settle");
-    let o = nanopush(&[
+    nanopush_ok(&[
         "approach-curve",
         "--step-nm",
         "5",
@@ -209,7 +207,6 @@ fn approach_curve_solves_periodic_orbits_unless_told_to_settle() {
         "--out",
         settled.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let j = read(&settled);
     assert_eq!(j["stats"]["shooting_points"].as_u64(), Some(0), "{j}");
     assert_eq!(j["stats"]["cycles"].as_u64(), Some(points * 40), "{j}");

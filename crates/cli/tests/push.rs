@@ -2,7 +2,7 @@
 //! the Monte Carlo (reproducible from the seed), and conflicting options are refused.
 
 mod common;
-use common::nanopush;
+use common::{nanopush, nanopush_ok};
 use std::path::PathBuf;
 
 fn scenario() -> String {
@@ -38,12 +38,7 @@ fn a_single_trial_reproduces_its_monte_carlo_row() {
     let sc = scenario();
     let mut a = args(&sc, mc);
     a.extend(["--trials", "2"]);
-    let out = nanopush(&a);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    nanopush_ok(&a);
     let table = std::fs::read_to_string(dir.join("mc/trials.csv")).unwrap();
     let mut lines = table.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

@@ -17,18 +17,13 @@ fn s(p: &Path) -> &str {
 #[test]
 fn simulate_writes_trace_npy_summary_and_figure() {
     let dir = tmp("simulate");
-    let out = nanopush(&[
+    nanopush_ok(&[
         "simulate",
         "--out",
         s(&dir),
         "--set",
         "simulation.output_interval=2e-3",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let csv = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(
@@ -92,8 +87,7 @@ fn sweep_resumes_shards_merge_and_refuses_empty_ranges() {
     let (a, b, merged) = (tmp("sweep-a"), tmp("sweep-b"), tmp("sweep-merged"));
     assert!(run(&a, &["--shard", "0/2"]).status.success());
     assert!(run(&b, &["--shard", "1/2"]).status.success());
-    let o = nanopush(&["sweep", "merge", s(&a), s(&b), "--out", s(&merged)]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    nanopush_ok(&["sweep", "merge", s(&a), s(&b), "--out", s(&merged)]);
     let sorted = |p: &Path| {
         let text = std::fs::read_to_string(p.join("results.csv")).unwrap();
         let mut rows: Vec<String> = text.lines().skip(1).map(String::from).collect();
