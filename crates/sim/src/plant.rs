@@ -145,13 +145,14 @@ impl Plant {
         nanopush_physics::friction::healed(self.healing, weakened, t - since, self.healing_time)
     }
 
-    /// Static substrate coefficient of a stuck contact weakened by `weakened` (w):
-    /// μ_s + (μ_s′ − μ_s)·(1 − w).
-    pub fn substrate_static(&self, weakened: f64) -> f64 {
+    /// Static substrate coefficient at time `t` (s) of a contact that stuck with the
+    /// weakening `weakened` (w₀) at `since` (s): μ_s + (μ_s′ − μ_s)·(1 − w(t)), w(t) its
+    /// [`Self::substrate_healed`] weakening (`nanopush_physics::friction::static_coefficient`).
+    pub fn substrate_static(&self, weakened: f64, since: f64, t: f64) -> f64 {
         nanopush_physics::friction::static_coefficient(
             self.mu_substrate.0,
             self.mu_substrate.1,
-            weakened,
+            self.substrate_healed(weakened, since, t),
         )
     }
 

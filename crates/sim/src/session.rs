@@ -484,10 +484,7 @@ impl ContactSession {
             shear: match disc.particle {
                 ParticleMode::Stick {
                     weakened, since, ..
-                } => {
-                    let w = p.substrate_healed(weakened, since, t);
-                    s.push.x.abs() - p.substrate_static(w) * s.substrate_normal
-                }
+                } => s.push.x.abs() - p.substrate_static(weakened, since, t) * s.substrate_normal,
                 ParticleMode::Roll { .. } => s.push.x.abs() - p.mu_substrate.1 * s.substrate_normal,
                 ParticleMode::Slide { .. } => f64::NEG_INFINITY,
             },

@@ -351,8 +351,8 @@ impl SpatialGuards {
                 SubstrateMode::Stick {
                     weakened, since, ..
                 } => {
-                    let w = plant.substrate_healed(weakened, since, t);
-                    s.push_h().norm() - plant.substrate_static(w) * s.substrate_normal
+                    s.push_h().norm()
+                        - plant.substrate_static(weakened, since, t) * s.substrate_normal
                 }
                 SubstrateMode::Slide { .. } => f64::NEG_INFINITY,
             },
