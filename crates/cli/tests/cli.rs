@@ -34,39 +34,39 @@ fn forces_json_with_set_reproduces_model_md_check_values() {
     ]);
     let ps = "particle_substrate";
     let tp = "tip_particle";
-    close(&v, &format!("{ps}.jkr_pull_off"), 114.040e-9, 1e-4); // check 1
-    close(&v, &format!("{tp}.jkr_pull_off"), 8.70533e-9, 1e-4); // check 2
-    close(&v, &format!("{ps}.dmt_pull_off"), 152.053e-9, 1e-4); // check 3
-    close(&v, &format!("{tp}.dmt_pull_off"), 11.6071e-9, 1e-4); // check 3
-    close(&v, &format!("{ps}.capillary"), 218.956e-9, 1e-4); // check 4
-    close(&v, &format!("{tp}.capillary"), 16.7142e-9, 1e-4); // check 5
-    close(&v, &format!("{ps}.vdw"), 25.1667e-9, 1e-4); // check 7
-    close(&v, &format!("{tp}.vdw"), 1.88327e-9, 1e-4); // check 8
+    close(&v, &format!("{ps}.jkr_pull_off_n"), 114.040e-9, 1e-4); // check 1
+    close(&v, &format!("{tp}.jkr_pull_off_n"), 8.70533e-9, 1e-4); // check 2
+    close(&v, &format!("{ps}.dmt_pull_off_n"), 152.053e-9, 1e-4); // check 3
+    close(&v, &format!("{tp}.dmt_pull_off_n"), 11.6071e-9, 1e-4); // check 3
+    close(&v, &format!("{ps}.capillary_n"), 218.956e-9, 1e-4); // check 4
+    close(&v, &format!("{tp}.capillary_n"), 16.7142e-9, 1e-4); // check 5
+    close(&v, &format!("{ps}.vdw_n"), 25.1667e-9, 1e-4); // check 7
+    close(&v, &format!("{tp}.vdw_n"), 1.88327e-9, 1e-4); // check 8
     close(
         &v,
-        &format!("{ps}.jkr_contact_radius_zero_load"),
+        &format!("{ps}.jkr_contact_radius_zero_load_m"),
         27.6816e-9,
         1e-4,
     ); // check 11
     close(
         &v,
-        &format!("{tp}.jkr_contact_radius_zero_load"),
+        &format!("{tp}.jkr_contact_radius_zero_load_m"),
         4.98131e-9,
         1e-4,
     ); // check 15
     close(
         &v,
-        &format!("{ps}.lateral_contact_stiffness"),
+        &format!("{ps}.lateral_contact_stiffness_n_per_m"),
         170.498,
         1e-4,
     ); // check 16
     close(&v, &format!("{ps}.tabor_parameter"), 1.354, 1e-3); // check 30
-    close(&v, "cantilever.k_normal", 2.1125, 1e-4); // check 19
-    close(&v, "cantilever.k_lateral", 1320.31, 1e-4); // check 20
-    close(&v, "cantilever.k_torsion_apex", 1774.28, 1e-4); // check 20
-    close(&v, "cantilever.resonance_frequency", 68.771e3, 1e-4); // check 21
-    close(&v, "cantilever.effective_mass", 1.1314e-11, 1e-4); // check 21
-    close(&v, "cantilever.k_push_free_z", 47.16, 1e-3); // check 24
+    close(&v, "cantilever.k_normal_n_per_m", 2.1125, 1e-4); // check 19
+    close(&v, "cantilever.k_lateral_n_per_m", 1320.31, 1e-4); // check 20
+    close(&v, "cantilever.k_torsion_apex_n_per_m", 1774.28, 1e-4); // check 20
+    close(&v, "cantilever.resonance_frequency_hz", 68.771e3, 1e-4); // check 21
+    close(&v, "cantilever.effective_mass_kg", 1.1314e-11, 1e-4); // check 21
+    close(&v, "cantilever.k_push_free_z_n_per_m", 47.16, 1e-3); // check 24
     assert_eq!(v["checks"]["no_pick_up"], Value::Bool(true));
     assert_eq!(v["checks"]["pushable"], Value::Bool(true));
     close(&v, "checks.push_angle_limit_deg", 68.20, 1e-4); // check 31

@@ -69,13 +69,7 @@ fn gwy_image_reads_back_with_size_units_and_the_particle() {
         "{dx:e} {dy:e}"
     );
     // the Python gwyfile package reads the same shape, size, units and values
-    let ok = Command::new("python3")
-        .args(["-c", "import gwyfile"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !ok {
-        eprintln!("note: python3 with `gwyfile` is not available; cross-check skipped");
+    if !nanopush_testkit::python_modules(&["gwyfile"]) {
         return;
     }
     let script = r#"

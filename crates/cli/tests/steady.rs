@@ -25,14 +25,14 @@ fn default_json_has_the_keys_in_si_and_is_consistent() {
     let v = json(&["steady", "--json"]);
     for key in [
         "shearing.contact_angle_deg",
-        "shearing.normal_force",
-        "shearing.push_force",
-        "shearing.stage_travel",
+        "shearing.normal_force_n",
+        "shearing.push_force_n",
+        "shearing.stage_travel_m",
         "sliding.contact_angle_deg",
-        "sliding.normal_force",
-        "sliding.push_force",
-        "sliding.tip_lag_y",
-        "sliding.deflection_z",
+        "sliding.normal_force_n",
+        "sliding.push_force_n",
+        "sliding.tip_lag_y_m",
+        "sliding.deflection_z_m",
     ] {
         num(&v, key);
     }
@@ -41,20 +41,20 @@ fn default_json_has_the_keys_in_si_and_is_consistent() {
     for section in ["shearing", "sliding"] {
         let theta = num(&v, &format!("{section}.contact_angle_deg"));
         assert!((30.0..40.0).contains(&theta), "{section}: θ = {theta}°");
-        let f_n = num(&v, &format!("{section}.normal_force"));
+        let f_n = num(&v, &format!("{section}.normal_force_n"));
         assert!((1e-9..1e-6).contains(&f_n), "{section}: F_n = {f_n} N");
     }
-    let travel = num(&v, "shearing.stage_travel");
+    let travel = num(&v, "shearing.stage_travel_m");
     assert!((1e-10..1e-7).contains(&travel), "travel {travel} m");
-    let lag = num(&v, "sliding.tip_lag_y");
+    let lag = num(&v, "sliding.tip_lag_y_m");
     assert!((1e-11..1e-7).contains(&lag), "lag {lag} m");
-    assert_eq!(lag, -num(&v, "sliding.deflection_y"));
-    let dz = num(&v, "sliding.deflection_z");
+    assert_eq!(lag, -num(&v, "sliding.deflection_y_m"));
+    let dz = num(&v, "sliding.deflection_z_m");
     assert!((1e-10..1e-7).contains(&dz), "δz {dz} m");
     // The substrate limits: F_p,y = μ_s′·N_s at E (0.4) and μ_s·N_s in sliding (0.3).
     for (section, mu) in [("shearing", 0.4), ("sliding", 0.3)] {
-        let fy = num(&v, &format!("{section}.push_force"));
-        let ns = num(&v, &format!("{section}.substrate_normal_force"));
+        let fy = num(&v, &format!("{section}.push_force_n"));
+        let ns = num(&v, &format!("{section}.substrate_normal_force_n"));
         assert!(
             (fy - mu * ns).abs() <= 1e-12 * fy,
             "{section}: {fy} vs {mu}·{ns}"
@@ -62,11 +62,11 @@ fn default_json_has_the_keys_in_si_and_is_consistent() {
     }
     // N_s = F_ad,s − F_p,z: the same adhesion at E and in sliding.
     let ad = |s: &str| {
-        num(&v, &format!("{s}.substrate_normal_force")) + num(&v, &format!("{s}.push_force_z"))
+        num(&v, &format!("{s}.substrate_normal_force_n")) + num(&v, &format!("{s}.push_force_z_n"))
     };
     assert!((ad("shearing") - ad("sliding")).abs() <= 1e-12 * ad("sliding"));
     // Sliding needs less force than breaking loose (μ_s < μ_s′).
-    assert!(num(&v, "sliding.push_force") < num(&v, "shearing.push_force"));
+    assert!(num(&v, "sliding.push_force_n") < num(&v, "shearing.push_force_n"));
 }
 
 #[test]
@@ -82,7 +82,7 @@ fn soft_lever_with_the_tip_slipping_down_climbs_over() {
     assert_eq!(num(&v, "tip_friction_ratio"), -0.3);
     assert!(!flag(&v, "shearing.exists"));
     assert!(!flag(&v, "sliding.exists"));
-    assert_eq!(num(&v, "sliding.normal_force"), 0.0);
+    assert_eq!(num(&v, "sliding.normal_force_n"), 0.0);
 }
 
 #[test]

@@ -48,6 +48,12 @@ fn shared_dir() -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir)
     } else {
+        // CI runs beside a copy of shared/: there a missing folder is a broken set-up
+        assert!(
+            !nanopush_testkit::under_ci(),
+            "{} is absent under CI",
+            dir.display()
+        );
         eprintln!("note: {} is absent; real-file test skipped", dir.display());
         None
     }
@@ -961,15 +967,7 @@ proptest! {
 // The Python `gwyfile` package as an independent reader and writer
 
 fn python_gwyfile() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import gwyfile"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !ok {
-        eprintln!("note: python3 with `gwyfile` is not available; cross-check skipped");
-    }
-    ok
+    nanopush_testkit::python_modules(&["gwyfile", "numpy"])
 }
 
 fn python(script: &str, arg: &Path) -> String {

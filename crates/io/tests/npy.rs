@@ -106,11 +106,7 @@ fn npy_header_bytes_by_hand() {
 /// NumPy reads the file (CI installs numpy; without it, the hand check above still runs).
 #[test]
 fn numpy_loads_the_file() {
-    let numpy = Command::new("python3")
-        .args(["-c", "import numpy"])
-        .output();
-    if !numpy.is_ok_and(|o| o.status.success()) {
-        println!("note: python3 with numpy is not available; NPY checked by header bytes only");
+    if !nanopush_testkit::python_modules(&["numpy"]) {
         return;
     }
     let dir = tempfile::tempdir().expect("tempdir");

@@ -15,38 +15,53 @@ use serde::Serialize;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PairBudget {
     /// Effective radius of the pair (R for sphere–plane, R* = rR/(r+R) for sphere–sphere), m.
+    #[serde(rename = "effective_radius_m")]
     pub effective_radius: f64,
     /// Hamaker constant used for the pair, J.
+    #[serde(rename = "hamaker_constant_j")]
     pub hamaker_constant: f64,
     /// Van der Waals attraction at the contact separation z₀ (model.vdw form), N.
+    #[serde(rename = "vdw_n")]
     pub vdw: f64,
     /// Capillary contact value F_cap,0, seed (4), N (0 when model.capillary = off).
+    #[serde(rename = "capillary_n")]
     pub capillary: f64,
     /// Electrostatic attraction at contact, seed (5), N.
+    #[serde(rename = "electrostatic_n")]
     pub electrostatic: f64,
     /// Total adhesion F_ad = vdw + capillary + electrostatic (MODEL.md §2.4), N.
+    #[serde(rename = "adhesion_total_n")]
     pub adhesion_total: f64,
     /// Name of the largest adhesion term: `vdw`, `capillary` or `electrostatic`.
     pub dominant: &'static str,
     /// JKR pull-off force magnitude under load control, (3/2)πWR, N.
+    #[serde(rename = "jkr_pull_off_n")]
     pub jkr_pull_off: f64,
     /// DMT pull-off force magnitude, 2πWR, N.
+    #[serde(rename = "dmt_pull_off_n")]
     pub dmt_pull_off: f64,
     /// JKR contact radius at zero external load a₀, m.
+    #[serde(rename = "jkr_contact_radius_zero_load_m")]
     pub jkr_contact_radius_zero_load: f64,
     /// Contact radius at zero external load with the selected model.contact, m.
+    #[serde(rename = "contact_radius_zero_load_m")]
     pub contact_radius_zero_load: f64,
     /// Indentation at zero external load with the selected model.contact, m.
+    #[serde(rename = "indentation_zero_load_m")]
     pub indentation_zero_load: f64,
     /// Mindlin tangential contact stiffness 8G*a at zero load, N/m.
+    #[serde(rename = "lateral_contact_stiffness_n_per_m")]
     pub lateral_contact_stiffness: f64,
     /// Normal contact stiffness dP/dδ at zero load, N/m.
+    #[serde(rename = "normal_contact_stiffness_n_per_m")]
     pub normal_contact_stiffness: f64,
     /// Contact modulus E*, Pa.
+    #[serde(rename = "contact_modulus_pa")]
     pub contact_modulus: f64,
     /// Tabor parameter μ_T = (R W²/(E*² z₀³))^(1/3), dimensionless.
     pub tabor_parameter: f64,
     /// Capillary meniscus break length d_b, m.
+    #[serde(rename = "capillary_break_length_m")]
     pub capillary_break_length: f64,
 }
 
@@ -54,22 +69,31 @@ pub struct PairBudget {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CantileverBudget {
     /// Normal bending stiffness k, N/m.
+    #[serde(rename = "k_normal_n_per_m")]
     pub k_normal: f64,
     /// Lateral bending stiffness k_lat, N/m.
+    #[serde(rename = "k_lateral_n_per_m")]
     pub k_lateral: f64,
     /// Torsional stiffness referred to the apex k_tor, N/m.
+    #[serde(rename = "k_torsion_apex_n_per_m")]
     pub k_torsion_apex: f64,
     /// Lateral stiffness at the apex k_x (torsion and lateral bending in series), N/m.
+    #[serde(rename = "k_lateral_apex_n_per_m")]
     pub k_lateral_apex: f64,
     /// Longitudinal stiffness at the apex with z free, k_long, N/m.
+    #[serde(rename = "k_longitudinal_apex_n_per_m")]
     pub k_longitudinal_apex: f64,
     /// Lab-frame push-direction stiffness with z free, 1/C_yy, N/m.
+    #[serde(rename = "k_push_free_z_n_per_m")]
     pub k_push_free_z: f64,
     /// Fundamental resonance frequency f₀, Hz.
+    #[serde(rename = "resonance_frequency_hz")]
     pub resonance_frequency: f64,
     /// Effective point mass at the apex m_t, kg.
+    #[serde(rename = "effective_mass_kg")]
     pub effective_mass: f64,
     /// Viscous damping coefficient c = m_t·ω₀/Q, N·s/m.
+    #[serde(rename = "damping_n_s_per_m")]
     pub damping: f64,
 }
 
@@ -77,10 +101,13 @@ pub struct CantileverBudget {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WaterBudget {
     /// Kelvin length λ_K = γV_m/(R_g T), m.
+    #[serde(rename = "kelvin_length_m")]
     pub kelvin_length: f64,
     /// Kelvin radius r_K = λ_K/ln(1/H), m (null when H = 0).
+    #[serde(rename = "kelvin_radius_m")]
     pub kelvin_radius: Option<f64>,
     /// Water film thickness e_f, m.
+    #[serde(rename = "film_thickness_m")]
     pub film_thickness: f64,
 }
 
@@ -104,9 +131,14 @@ pub struct ChecksBudget {
     /// Limit with the tip slipping down over the particle (s = −1), Λ(θ) = 0, degrees.
     pub push_angle_limit_tip_slip_down_deg: f64,
     /// Tip normal force at the shearing point for a frictionless tip, seed (16), N (null when not pushable).
+    #[serde(rename = "shear_normal_force_n")]
     pub shear_normal_force: Option<f64>,
     /// Horizontal push force at the shearing point for a frictionless tip, N (null when not pushable).
+    #[serde(rename = "shear_push_force_n")]
     pub shear_push_force: Option<f64>,
+    /// Why a check fails, one sentence per failed check (empty when both hold), for people:
+    /// forces in nN, angles in degrees.
+    pub failure_reasons: Vec<String>,
 }
 
 /// The whole budget.
@@ -121,8 +153,10 @@ pub struct ForceBudget {
     /// Water film.
     pub water: WaterBudget,
     /// Particle mass m_p, kg.
+    #[serde(rename = "particle_mass_kg")]
     pub particle_mass: f64,
     /// Particle weight m_p·g, N (neglected in the model).
+    #[serde(rename = "particle_weight_n")]
     pub particle_weight: f64,
     /// Design checks.
     pub checks: ChecksBudget,
@@ -342,6 +376,12 @@ impl ForceBudget {
             .to_degrees(),
             shear_normal_force,
             shear_push_force: shear_normal_force.map(|n| n * theta0.cos()),
+            failure_reasons: Vec::new(),
+        };
+        let failure_reasons = failure_reasons(&checks, &particle_substrate, &tip_particle, setup);
+        let checks = ChecksBudget {
+            failure_reasons,
+            ..checks
         };
         ForceBudget {
             particle_substrate,
@@ -353,6 +393,74 @@ impl ForceBudget {
             checks,
         }
     }
+}
+
+/// The reason of each failed design check: which inequality fails with which numbers and, where
+/// the adhesion is the cause, which term made it so.
+///
+/// - Seed (8) needs F_ad,t < F_ad,s with F_ad,s > 0: a non-attractive substrate adhesion
+///   F_ad,s ≤ 0 holds nothing; its capillary term F_cap,0 = 4πR(γcosθ_w + γ_SL) (seed 4) turns
+///   negative for θ_w > 90° when γ_SL does not make up for it.
+/// - Seed (9) needs θ₀ < atan(1/μ_s′) (frictionless tip) and F_ad,s > 0 for a finite shearing
+///   force.
+fn failure_reasons(
+    c: &ChecksBudget,
+    ps: &PairBudget,
+    tp: &PairBudget,
+    setup: &Setup,
+) -> Vec<String> {
+    let nn = |f: f64| format!("{:.4} nN", f * 1e9);
+    let mut out = Vec::new();
+    let adhesion = if ps.adhesion_total > 0.0 {
+        None
+    } else {
+        let mut why = format!(
+            "the particle–substrate adhesion F_ad,s = {} is not attractive (van der Waals {} + \
+             capillary {} + electrostatic {})",
+            nn(ps.adhesion_total),
+            nn(ps.vdw),
+            nn(ps.capillary),
+            nn(ps.electrostatic)
+        );
+        if ps.capillary < 0.0 {
+            why.push_str(&format!(
+                "; the capillary term is negative because cos θ_w < 0 at \
+                 environment.water_contact_angle_deg = {}° (seed 4: F_cap,0 = 4πR(γ·cosθ_w + γ_SL))",
+                setup.environment.water_contact_angle_deg
+            ));
+        }
+        Some(why)
+    };
+    if !c.no_pick_up {
+        out.push(match &adhesion {
+            Some(why) => format!(
+                "no pick-up (seed 8) fails: {why}, so nothing holds the particle on the substrate"
+            ),
+            None => format!(
+                "no pick-up (seed 8) fails: the tip–particle adhesion F_ad,t = {} is not below \
+                 the particle–substrate adhesion F_ad,s = {}",
+                nn(tp.adhesion_total),
+                nn(ps.adhesion_total)
+            ),
+        });
+    }
+    if !c.pushable {
+        out.push(if c.pushable_margin_deg <= 0.0 {
+            format!(
+                "pushable (seed 9) fails: the contact angle θ0 = {:.2}° is not below the \
+                 frictionless-tip limit atan(1/μ_s′) = {:.2}° (push.contact_angle_deg, \
+                 friction.particle_substrate_static)",
+                c.contact_angle_deg, c.push_angle_limit_deg
+            )
+        } else {
+            match &adhesion {
+                Some(why) => format!("pushable (seed 9) fails: {why}"),
+                None => "pushable (seed 9) fails: no finite normal force shears the particle off"
+                    .to_string(),
+            }
+        });
+    }
+    out
 }
 
 /// One interaction against surface separation, for a force-budget figure.

@@ -36,6 +36,9 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<ExitCode> {
             c.push_angle_limit_deg,
             c.pushable_margin_deg
         );
+        for why in &c.failure_reasons {
+            println!("why: {why}");
+        }
     }
     Ok(if c.no_pick_up && c.pushable {
         ExitCode::SUCCESS

@@ -170,6 +170,9 @@ pub fn table(s: &Scenario, b: &ForceBudget) -> String {
             eng(y, "N")
         );
     }
+    for why in &ch.failure_reasons {
+        let _ = writeln!(out, "  why: {why}");
+    }
     out
 }
 

@@ -27,14 +27,23 @@ pub struct SteadyArgs {
 struct ShearingReport {
     exists: bool,
     contact_angle_deg: f64,
+    #[serde(rename = "normal_force_n")]
     normal_force: f64,
+    #[serde(rename = "tip_friction_n")]
     tip_friction: f64,
+    #[serde(rename = "push_force_n")]
     push_force: f64,
+    #[serde(rename = "push_force_z_n")]
     push_force_z: f64,
+    #[serde(rename = "substrate_normal_force_n")]
     substrate_normal_force: f64,
+    #[serde(rename = "stage_travel_m")]
     stage_travel: f64,
+    #[serde(rename = "stage_travel_linear_m")]
     stage_travel_linear: f64,
+    #[serde(rename = "deflection_y_m")]
     deflection_y: f64,
+    #[serde(rename = "deflection_z_m")]
     deflection_z: f64,
 }
 
@@ -43,16 +52,27 @@ struct ShearingReport {
 struct SlidingReport {
     exists: bool,
     contact_angle_deg: f64,
+    #[serde(rename = "normal_force_n")]
     normal_force: f64,
+    #[serde(rename = "tip_friction_n")]
     tip_friction: f64,
+    #[serde(rename = "substrate_normal_force_n")]
     substrate_normal_force: f64,
+    #[serde(rename = "push_force_n")]
     push_force: f64,
+    #[serde(rename = "push_force_z_n")]
     push_force_z: f64,
+    #[serde(rename = "tip_lag_y_m")]
     tip_lag_y: f64,
+    #[serde(rename = "deflection_y_m")]
     deflection_y: f64,
+    #[serde(rename = "deflection_z_m")]
     deflection_z: f64,
+    #[serde(rename = "measured_force_n")]
     measured_force: f64,
+    #[serde(rename = "particle_offset_m")]
     particle_offset: f64,
+    #[serde(rename = "particle_deficit_m")]
     particle_deficit: f64,
 }
 
@@ -63,6 +83,7 @@ struct Report {
     /// Tip slip direction s (+1 up, −1 down) or null when λ is a sticking/given ratio.
     tip_slip: Option<f64>,
     /// Pushing height z_b of the tip-sphere centre, m.
+    #[serde(rename = "pushing_height_m")]
     pushing_height: f64,
     /// Contact angle at first touch θ₀, degrees.
     initial_contact_angle_deg: f64,
