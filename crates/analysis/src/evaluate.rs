@@ -19,7 +19,7 @@ pub struct TruthEvents {
 /// Counts of (truth, predicted) behaviour pairs; rows and columns in [`Behaviour::ALL`] order.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
 pub struct Confusion {
-    /// counts[truth][predicted].
+    /// `counts[truth][predicted]`.
     pub counts: [[u32; 6]; 6],
 }
 

@@ -7,11 +7,11 @@
 //!
 //! - [`park`]: auto-parking (MODEL.md §5.4): tare, approach by δz_p per T_c until the force
 //!   passes F_th, deflection-corrected contact height, retract to the park height.
-//! - [`push`]: tip–particle contact detection (§5.3 step 3) and pushing with controller I
+//! - [`push`](mod@push): tip–particle contact detection (§5.3 step 3) and pushing with controller I
 //!   (constant height, x–y PID, the error generator: sticking offset Δ_st from B to the force
 //!   peak E, contact loss D after N_loss samples at |F| ≤ F_zero) or controller II (constant
 //!   force: the shared [`nanopush_control::ForceLaw`] on z after E) (§8.1–8.2).
-//! - [`plan`]: the push geometry of seed (14) and the pushing height (§5.2, §5.4).
+//! - [`plan`](mod@plan): the push geometry of seed (14) and the pushing height (§5.2, §5.4).
 //! - [`task`]: [`run_task`], the seed's five-step scheme with the retry loop, from the first
 //!   image to the report.
 //! - [`pid`], [`signal`]: the PID block and the force-signal detectors.

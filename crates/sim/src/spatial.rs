@@ -22,7 +22,7 @@
 //! the particle is α = atan2(l_t − l_p, s_p − s_t) (0 for a centred push, > 0 with the tip on
 //! the +x̂ side); |e_off| = |l_t − l_p| = (R + r − δ_t)·cosθ·|sin α|.
 //!
-//! Friction [choice]:
+//! Friction \[choice\]:
 //! - f_τ as in the planar model: STICK k_tt·(R + r)·(θ − θ_a); SLIP s·√((μ_t·N_t)² − f_h²)
 //!   (vector Coulomb: the sideways part takes its share of the cone).
 //! - f_h: while the particle does not spin (LOCKED), the tip sticks sideways to the particle
