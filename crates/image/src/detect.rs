@@ -81,8 +81,9 @@ const MAD_TO_SIGMA: f64 = 1.482_602_218_505_602;
 /// A detected particle. Lengths in m; heights above the background median.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Particle {
-    /// Centre, m, in the map's coordinates ([`HeightMap::pixel_centre`]).
+    /// Centre x, m, in the map's coordinates ([`HeightMap::pixel_centre`]).
     pub x: f64,
+    /// Centre y, m, in the map's coordinates.
     pub y: f64,
     /// R_est = h_peak/2, m: a sphere's apparent height is 2R whatever the tip (§10.4).
     pub radius: f64,

@@ -18,12 +18,19 @@
 /// return it unchanged (or detect nothing) rather than panic.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeightMap {
+    /// Columns (pixels along x).
     pub xres: usize,
+    /// Rows (pixels along y).
     pub yres: usize,
+    /// Physical width of the field, m.
     pub xreal: f64,
+    /// Physical height of the field, m.
     pub yreal: f64,
+    /// x of the field's left edge, m.
     pub xoff: f64,
+    /// y of the field's first row edge, m.
     pub yoff: f64,
+    /// Heights, m, row-major (row 0 first), `xres·yres` values.
     pub data: Vec<f64>,
 }
 

@@ -9,7 +9,9 @@ pub const MAX_KERNEL_HALF_WIDTH: usize = 2048;
 /// on a cylinder (a "purely spherical" tip), r = 0 a sharp cone.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tip {
+    /// Apex radius r, m.
     pub radius: f64,
+    /// Cone half-angle α, rad.
     pub cone_half_angle: f64,
 }
 
