@@ -70,6 +70,51 @@ fn detect_finds_simulated_particles_in_a_gwy_file() {
         assert!(((fr - r) / r).abs() < 0.03, "radius {fr} vs {r}");
     }
     assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+    // with the tip that made the image, the eroded (Villarrubia) surface is the sphere down to
+    // where its slope reaches the cone flank's 90° − α, then that flank: at half height
+    // (z = R) the half-width is R/cos α, so the corrected diameter is 2R/cos α (515 nm for
+    // R = 242 nm, α = 20°), the closest a 20° cone can see; the apparent size is larger
+    let v = json(&[
+        "detect",
+        path.to_str().unwrap(),
+        "--json",
+        "--tip-radius",
+        "20e-9",
+        "--tip-angle-deg",
+        "20",
+    ]);
+    for p in v["particles"].as_array().unwrap() {
+        let r = p["radius_m"].as_f64().unwrap();
+        let apparent = p["apparent_diameter_m"].as_f64().unwrap();
+        let corrected = p["corrected_diameter_m"].as_f64().unwrap();
+        let seen = 2.0 * r / 20f64.to_radians().cos();
+        assert!(
+            ((corrected - seen) / seen).abs() < 0.02,
+            "corrected {corrected} m vs 2R/cos α = {seen} m"
+        );
+        assert!(apparent > corrected + pixel, "{apparent} vs {corrected}");
+    }
+    // the options are checked
+    for args in [
+        ["--tip-radius", "nan"],
+        ["--tip-radius", "-2e-8"],
+        ["--min-radius", "inf"],
+    ] {
+        let out = nanopush(&["detect", path.to_str().unwrap(), args[0], args[1]]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(args[0]) && err.contains("allowed"), "{err}");
+    }
+    let out = nanopush(&[
+        "detect",
+        path.to_str().unwrap(),
+        "--tip-radius",
+        "2e-8",
+        "--tip-angle-deg",
+        "90",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("[0, 90)"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

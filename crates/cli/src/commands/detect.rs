@@ -48,14 +48,16 @@ pub struct DetectArgs {
     #[arg(long, value_enum, default_value = "cap-fit")]
     pub centre: CentreArg,
     /// Smallest particle radius kept, m (particles 3 pixels across are always kept).
-    #[arg(long, default_value = "50e-9")]
+    #[arg(long, default_value = "50e-9", allow_hyphen_values = true)]
     pub min_radius: f64,
-    /// Known tip apex radius, m, to correct the apparent lateral size.
-    #[arg(long)]
+    /// Known tip apex radius, m (0 < r ≤ 10 µm): each particle's lateral size is then also
+    /// measured on the image eroded by this tip (Villarrubia), reported as its corrected
+    /// diameter.
+    #[arg(long, allow_hyphen_values = true)]
     pub tip_radius: Option<f64>,
-    /// Known tip cone half-angle, degrees (with --tip-radius).
-    #[arg(long, default_value = "20")]
-    pub tip_angle_deg: f64,
+    /// Known tip cone half-angle, degrees, 0 ≤ α < 90 (with --tip-radius; default 20).
+    #[arg(long, requires = "tip_radius", allow_hyphen_values = true)]
+    pub tip_angle_deg: Option<f64>,
     /// Skip plane and row levelling (the image is already levelled).
     #[arg(long)]
     pub no_level: bool,
@@ -75,6 +77,37 @@ struct Found {
     area_px: usize,
     /// Whether the grain touches the image border.
     touches_border: bool,
+    /// Apparent lateral diameter at half height, m (broadened by the tip).
+    apparent_diameter_m: f64,
+    /// The lateral diameter on the image eroded by the known tip, m (null without --tip-radius).
+    corrected_diameter_m: Option<f64>,
+}
+
+/// The tip of `--tip-radius` and `--tip-angle-deg`, checked: a finite radius in (0, 10 µm] and a
+/// half-angle in [0°, 90°).
+fn tip_option(args: &DetectArgs) -> anyhow::Result<Option<Tip>> {
+    if !(args.min_radius.is_finite() && args.min_radius >= 0.0) {
+        anyhow::bail!(
+            "--min-radius {}: allowed a finite radius >= 0 m, e.g. 50e-9",
+            args.min_radius
+        );
+    }
+    let Some(radius) = args.tip_radius else {
+        return Ok(None);
+    };
+    if !(radius.is_finite() && radius > 0.0 && radius <= 10e-6) {
+        anyhow::bail!(
+            "--tip-radius {radius}: allowed a tip apex radius in (0, 1e-5] m, e.g. 20e-9"
+        );
+    }
+    let angle = args.tip_angle_deg.unwrap_or(20.0);
+    if !(angle.is_finite() && (0.0..90.0).contains(&angle)) {
+        anyhow::bail!("--tip-angle-deg {angle}: allowed a cone half-angle in [0, 90) degrees");
+    }
+    Ok(Some(Tip {
+        radius,
+        cone_half_angle: angle.to_radians(),
+    }))
 }
 
 fn select(file: &nanopush_io::gwy::GwyFile, channel: &str) -> anyhow::Result<(String, DataField)> {
@@ -95,6 +128,8 @@ fn select(file: &nanopush_io::gwy::GwyFile, channel: &str) -> anyhow::Result<(St
 
 /// Runs `nanopush detect`.
 pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
+    let tip = tip_option(args)?;
+
     let file = read_path(&args.file)?;
     let (title, field) = select(&file, &args.channel)?;
     let mut map = HeightMap {
@@ -119,10 +154,7 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
             CentreArg::Centroid => CentreMethod::Centroid,
         },
         min_radius: args.min_radius,
-        tip: args.tip_radius.map(|r| Tip {
-            radius: r,
-            cone_half_angle: args.tip_angle_deg.to_radians(),
-        }),
+        tip,
         ..DetectOptions::default()
     };
     let particles = nanopush_image::detect(&map, &options);
@@ -135,6 +167,8 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
             height_m: p.height,
             area_px: p.area_px,
             touches_border: p.touches_border,
+            apparent_diameter_m: p.apparent_diameter,
+            corrected_diameter_m: p.corrected_diameter,
         })
         .collect();
     if args.json {
@@ -160,18 +194,31 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
             map.yreal * 1e6,
             super::counted(found.len(), "particle")
         );
+        let corrected = tip.is_some();
         println!(
-            "  {:>10} {:>10} {:>10} {:>10} {:>8}",
-            "x (µm)", "y (µm)", "R (nm)", "h (nm)", "area px"
+            "  {:>10} {:>10} {:>10} {:>10} {:>8} {:>11}{}",
+            "x (µm)",
+            "y (µm)",
+            "R (nm)",
+            "h (nm)",
+            "area px",
+            "D app (nm)",
+            if corrected { "  D tip-corr (nm)" } else { "" }
         );
         for p in &found {
+            let d_corr = match p.corrected_diameter_m {
+                Some(d) if corrected => format!("  {:>15.1}", d * 1e9),
+                _ => String::new(),
+            };
             println!(
-                "  {:>10.4} {:>10.4} {:>10.2} {:>10.2} {:>8}{}",
+                "  {:>10.4} {:>10.4} {:>10.2} {:>10.2} {:>8} {:>11.1}{}{}",
                 p.x_m * 1e6,
                 p.y_m * 1e6,
                 p.radius_m * 1e9,
                 p.height_m * 1e9,
                 p.area_px,
+                p.apparent_diameter_m * 1e9,
+                d_corr,
                 if p.touches_border { "  (border)" } else { "" }
             );
         }
