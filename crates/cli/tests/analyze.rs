@@ -74,7 +74,7 @@ fn analyze_json_of_a_simulated_push() {
             .unwrap()
             .iter()
             .find(|e| e["kind"] == kind)
-            .map(|e| e["t"].as_f64().unwrap())
+            .map(|e| e["t_s"].as_f64().unwrap())
     };
     let plot = dir.join("analysis.svg");
     let v = json(&[

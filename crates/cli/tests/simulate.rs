@@ -43,8 +43,8 @@ fn simulate_writes_trace_npy_summary_and_figure() {
     assert!(!csv.contains("NaN") && !csv.contains("inf"));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    let err = summary["summary"]["positioning_error"].as_f64().unwrap();
-    let moved = summary["summary"]["particle_displacement"]
+    let err = summary["summary"]["positioning_error_m"].as_f64().unwrap();
+    let moved = summary["summary"]["particle_displacement_m"]
         .as_f64()
         .unwrap();
     assert!((moved - 1e-6 - err).abs() < 1e-15);

@@ -123,14 +123,19 @@ pub struct Event {
     /// What happened.
     pub kind: EventKind,
     /// Time, s.
+    #[serde(rename = "t_s")]
     pub t: f64,
     /// Stage travel along the push since the start, m.
+    #[serde(rename = "travel_m")]
     pub travel: f64,
     /// Measured force at the event, N.
+    #[serde(rename = "force_measured_n")]
     pub force_measured: f64,
     /// Horizontal push force of the tip on the particle F_p,y at the event, N.
+    #[serde(rename = "push_force_n")]
     pub push_force: f64,
     /// Substrate friction normal force N_s at the event, N.
+    #[serde(rename = "substrate_normal_force_n")]
     pub substrate_normal: f64,
 }
 
@@ -159,18 +164,24 @@ pub struct Summary {
     /// Whether the tip ever touched the particle.
     pub contact: bool,
     /// Final particle centre x, y, m.
+    #[serde(rename = "final_particle_m")]
     pub final_particle: [f64; 2],
     /// Particle displacement along the push, m.
+    #[serde(rename = "particle_displacement_m")]
     pub particle_displacement: f64,
     /// Commanded push distance after first contact, m.
+    #[serde(rename = "commanded_distance_m")]
     pub commanded_distance: f64,
     /// Positioning error: particle displacement minus commanded distance, m.
+    #[serde(rename = "positioning_error_m")]
     pub positioning_error: f64,
     /// Fraction of the samples in each mode, keyed by label.
     pub mode_fractions: Vec<(Mode, f64)>,
     /// Peak measured force, N.
+    #[serde(rename = "peak_force_n")]
     pub peak_force: f64,
     /// Simulated time, s.
+    #[serde(rename = "duration_s")]
     pub duration: f64,
     /// How the run ended: `completed`, `contact_lost`, `lifted` or `no_contact`.
     pub outcome: &'static str,
