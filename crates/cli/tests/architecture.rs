@@ -35,10 +35,8 @@ fn simulator_is_pure_too() {
     let allowed = [
         "nanopush-physics",
         "nanopush-control",
-        "nanopush-image",
         "nalgebra",
         "ode_solvers",
-        "rayon",
         "rand",
         "rand_pcg",
         "rand_distr",
@@ -49,6 +47,27 @@ fn simulator_is_pure_too() {
         assert!(
             allowed.contains(&d.as_str()),
             "nanopush-sim must stay pure; found `{d}`"
+        );
+    }
+}
+
+#[test]
+fn imaging_is_pure_too() {
+    let allowed = [
+        "nanopush-physics",
+        "nanopush-image",
+        "ode_solvers",
+        "rayon",
+        "rand",
+        "rand_pcg",
+        "rand_distr",
+        "serde",
+        "thiserror",
+    ];
+    for d in &dependencies("imaging") {
+        assert!(
+            allowed.contains(&d.as_str()),
+            "nanopush-imaging must stay pure; found `{d}`"
         );
     }
 }
@@ -69,8 +88,10 @@ fn controller_never_depends_on_the_simulator() {
     for krate in ["controller", "instrument"] {
         let deps = dependencies(krate);
         assert!(
-            !deps.iter().any(|d| d == "nanopush-sim"),
-            "nanopush-{krate} must not depend on nanopush-sim; found {deps:?}"
+            !deps
+                .iter()
+                .any(|d| d == "nanopush-sim" || d == "nanopush-imaging"),
+            "nanopush-{krate} must not depend on the simulator (sim, imaging); found {deps:?}"
         );
     }
     assert!(dependencies("controller").contains(&"nanopush-instrument".to_string()));
@@ -88,11 +109,12 @@ fn analysis_is_pure() {
 
 #[test]
 fn layers_point_down_only() {
-    const ALL: [&str; 13] = [
+    const ALL: [&str; 14] = [
         "nanopush-physics",
         "nanopush-scenario",
         "nanopush-plot",
         "nanopush-sim",
+        "nanopush-imaging",
         "nanopush-io",
         "nanopush-sweep",
         "nanopush-control",
@@ -107,14 +129,12 @@ fn layers_point_down_only() {
     for (krate, allowed) in [
         ("physics", &[][..]),
         ("scenario", &["nanopush-physics"][..]),
-        ("plot", &[][..]),
-        (
-            "sim",
-            &["nanopush-physics", "nanopush-control", "nanopush-image"][..],
-        ),
+        ("plot", &["nanopush-image"][..]),
+        ("sim", &["nanopush-physics", "nanopush-control"][..]),
+        ("imaging", &["nanopush-physics", "nanopush-image"][..]),
         ("control", &[][..]),
         ("image", &[][..]),
-        ("io", &[][..]),
+        ("io", &["nanopush-image"][..]),
         ("sweep", &["nanopush-plot"][..]),
         ("instrument", &["nanopush-image"][..]),
         (
@@ -133,6 +153,7 @@ fn layers_point_down_only() {
             &[
                 "nanopush-physics",
                 "nanopush-sim",
+                "nanopush-imaging",
                 "nanopush-instrument",
                 "nanopush-controller",
                 "nanopush-analysis",

@@ -1,7 +1,8 @@
 //! # nanopush-io
 //!
 //! File formats for tables of numbers: force traces from the simulator, sweep results for
-//! analysis. An edge crate: it reads and writes files and depends on no other nanopush crate.
+//! analysis, height maps. An edge crate: it reads and writes files; of the nanopush crates it
+//! depends only on the pure `nanopush-image` (for [`nanopush_image::HeightMap`]).
 //!
 //! - [`Table`] is plain data: named columns of `f64` values ([`ColumnData::F64`]) or categorical
 //!   labels stored as `u8` codes ([`ColumnData::Label`], e.g. the simulator's `mode` with labels
@@ -18,6 +19,8 @@
 //! - Gwyddion images ([`gwy`]): native `.gwy` files ([`read_gwy`] reads the new `GWYP` and old
 //!   `GWYO` formats, [`write_gwy`] writes `GWYP`) and Simple Field `.gsf` files ([`read_gsf`],
 //!   [`write_gsf`]); [`gwy::read_path`] and [`gwy::write_path`] choose by extension.
+//! - Height maps in Gwyddion files: `DataField::try_from(&HeightMap)`,
+//!   `HeightMap::from(&DataField)`, [`write_height_maps`] and [`read_height_maps`].
 //!
 //! Every writer to a path is atomic: it writes `<path>.tmp`, flushes it to disk and renames it over
 //! `<path>`, so an interrupted run never leaves a half-written file under the final name.
@@ -26,6 +29,7 @@ mod atomic;
 mod delimited;
 mod error;
 pub mod gwy;
+mod height_map;
 mod json;
 mod npy;
 mod table;
@@ -33,6 +37,7 @@ mod table;
 pub use delimited::{CsvSpec, read_csv, read_csv_reader, write_csv};
 pub use error::{ColumnProblem, CsvProblem, IoError, Location};
 pub use gwy::{Channel, DataField, GwyError, GwyFile, read_gsf, read_gwy, write_gsf, write_gwy};
+pub use height_map::{read_height_maps, write_height_maps};
 pub use json::{ColumnDoc, ColumnsDoc, write_columns_json, write_json};
 pub use npy::{sidecar_path, write_npy};
 pub use table::{Column, ColumnData, MAX_LABELS, Table, check_monotonic};

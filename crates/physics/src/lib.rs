@@ -20,6 +20,7 @@
 //! - [`materials`]: a small materials library with sources;
 //! - [`budget`]: the force budget of a whole set-up;
 //! - [`pushing`]: closed forms of pushing: pushing height, shearing point, steady sliding;
+//! - [`tip_surface`]: the tip apex on the bare substrate: the pair's constants and force laws;
 //! - [`params`]: the parameter structs a scenario file fills.
 
 pub mod budget;
@@ -35,4 +36,5 @@ pub mod params;
 pub mod pushing;
 pub mod roots;
 pub mod stage;
+pub mod tip_surface;
 pub mod vdw;

@@ -2,6 +2,7 @@
 //! a colour bar, and circles marking detected particles.
 
 use crate::{FONT, PlotError, register_font, write_png};
+use nanopush_image::HeightMap;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -28,6 +29,30 @@ pub struct MapFigure {
 }
 
 impl MapFigure {
+    /// The figure of a height map: its raster and extent (m), the title, the `circles`
+    /// (x, y, radius), m, given in the map's own frame (the frame of `xoff`, `yoff`, where
+    /// detections report their centres) and drawn relative to its corner, (x − xoff, y − yoff),
+    /// and a round scale bar ([`MapFigure::scale_bar_length`] of `xreal`).
+    pub fn from_height_map(
+        map: &HeightMap,
+        title: impl Into<String>,
+        circles: &[(f64, f64, f64)],
+    ) -> Self {
+        Self {
+            title: title.into(),
+            xres: map.xres,
+            yres: map.yres,
+            xreal: map.xreal,
+            yreal: map.yreal,
+            data: map.data.clone(),
+            circles: circles
+                .iter()
+                .map(|&(x, y, r)| (x - map.xoff, y - map.yoff, r))
+                .collect(),
+            scale_bar: Some(Self::scale_bar_length(map.xreal)),
+        }
+    }
+
     /// A round scale-bar length (1, 2 or 5 × 10ⁿ m) of at most a fifth of `width` (m).
     pub fn scale_bar_length(width: f64) -> f64 {
         if !(width > 0.0 && width.is_finite()) {
@@ -208,5 +233,29 @@ impl MapFigure {
         }))
         .map_err(e)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The figure keeps the raster and extent, moves circles into the corner's frame and
+    /// picks the round bar: 2 µm for a 10 µm wide map (a fifth is 2 µm).
+    #[test]
+    fn from_height_map_keeps_the_raster_and_shifts_circles_to_the_corner() {
+        let mut map = HeightMap::filled(3, 2, 10e-6, 4e-6, 1e-9);
+        map.data[4] = 5e-9;
+        map.xoff = 1e-6;
+        map.yoff = -2e-6;
+        let fig = MapFigure::from_height_map(&map, "t", &[(1.5e-6, -1.0e-6, 0.1e-6)]);
+        assert_eq!(fig.title, "t");
+        assert_eq!((fig.xres, fig.yres), (3, 2));
+        assert_eq!((fig.xreal, fig.yreal), (10e-6, 4e-6));
+        assert_eq!(fig.data, map.data);
+        let (x, y, r) = fig.circles[0];
+        assert!((x - 0.5e-6).abs() < 1e-18 && (y - 1.0e-6).abs() < 1e-18);
+        assert_eq!(r, 0.1e-6);
+        assert_eq!(fig.scale_bar, Some(2e-6));
     }
 }

@@ -19,9 +19,8 @@
 //!   point mass is integrated in time with the particle still algebraic ([`dynamic`]) until
 //!   the particle sticks again.
 //!
-//! Imaging (MODEL.md §9): [`sample`] holds the substrate and the particles (the object the
-//! simulated AFM images and pushes), [`tapping`] the amplitude–distance curve and [`scan`] the
-//! raster scan with its z feedback, stage imperfections, noise and ground truth.
+//! Imaging (MODEL.md §9: the sample, the tapping-mode curve, the raster scan) is the crate
+//! `nanopush-imaging`.
 //!
 //! Everything is pure: no I/O, randomness only from the seeded generator of the scenario.
 
@@ -30,12 +29,9 @@ pub mod dynamic;
 pub mod equilibrium;
 pub mod plant;
 mod radau;
-pub mod sample;
-pub mod scan;
 pub mod session;
 pub mod spatial;
 pub mod study;
-pub mod tapping;
 pub mod trace;
 
 pub use driver::{SimError, force_reference_of, force_sensitivity_of, simulate};

@@ -12,8 +12,8 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use nanopush_controller::task::ParticleSelector;
+use nanopush_imaging::scan::AmplitudeLookup;
 use nanopush_physics::params::Strategy;
-use nanopush_sim::scan::AmplitudeLookup;
 use nanopush_simafm::harness::{TaskSpec, run_simulated_task_with};
 
 fn task(c: &mut Criterion) {

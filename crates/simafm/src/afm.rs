@@ -2,14 +2,14 @@
 
 use crate::tip_substrate::TipSubstrate;
 use nalgebra::Vector3;
+use nanopush_imaging::sample::Sample;
+use nanopush_imaging::scan::{AmplitudeLookup, ScanResult, scan_with};
 use nanopush_instrument::{
     Capabilities, Instrument, InstrumentError, Range, Reading, Scan, ScanRequest,
 };
 use nanopush_physics::cantilever::Cantilever;
 use nanopush_physics::params::Setup;
 use nanopush_physics::stage::{Stage3, StageAxisModel};
-use nanopush_sim::sample::Sample;
-use nanopush_sim::scan::{AmplitudeLookup, ScanResult, scan_with};
 use nanopush_sim::session::ContactSession;
 use nanopush_sim::trace::{Event, Mode};
 use rand::{RngExt, SeedableRng};
@@ -452,7 +452,7 @@ impl SimulatedAfm {
         self.apex.release();
         let drift = [self.stage.x.drift, self.stage.y.drift];
         let half = request.size / 2.0;
-        let req = nanopush_sim::scan::ScanRequest {
+        let req = nanopush_imaging::scan::ScanRequest {
             origin: [
                 request.centre[0] - half + drift[0],
                 request.centre[1] - half + drift[1],

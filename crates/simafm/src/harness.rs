@@ -10,10 +10,10 @@ use crate::{ParticleEvent, SimulatedAfm, TruthSample};
 use nanopush_controller::task::{
     ParticleSelector, PushSpec, TaskError, TaskReport, TaskRequest, run_task_with, safety_limits,
 };
+use nanopush_imaging::sample::{Sample, SampleError};
+use nanopush_imaging::scan::{AmplitudeLookup, ScanError, ScanResult};
 use nanopush_instrument::{Instrument, InstrumentError, Range, SafetyLimits};
 use nanopush_physics::params::{Setup, Strategy};
-use nanopush_sim::sample::{Sample, SampleError};
-use nanopush_sim::scan::{AmplitudeLookup, ScanError, ScanResult};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 

@@ -6,6 +6,10 @@
 //! whose undeflected apex gap is g_b = z_b − h − r (base height z_b, local substrate height h,
 //! apex radius r; all m).
 //!
+//! The laws of the apex on the flat (the vdW attraction, the snap-in gap, the contact pair) are
+//! those of `nanopush_physics::tip_surface::TipSurface`; this module adds the lever and the
+//! contact hysteresis on top of them.
+//!
 //! - **Free** (not touching): the apex is pulled down by the sphere–plane van der Waals attraction
 //!   F_vdW(g) (MODEL.md §2.1), so g solves g = g_b − F_vdW(g)/k_z. The branch is stable while
 //!   1 − F′_vdW(g)/k_z > 0; it ends (snap-in) when no root exists above
@@ -18,29 +22,27 @@
 //!   The contact breaks (pull-off, seed §IV's "snap-in and pull-off are expected") when no root
 //!   exists above the displacement-control limit a_c of the contact law.
 //!
+//! The Hamaker constant is the explicit `environment.hamaker_constant` whatever `model.hamaker`
+//! says, unlike the tapping model, which follows the `model.hamaker` rule; the two agree with
+//! the default `model.hamaker = explicit`.
+//!
 //! Not modelled (documented limits): the capillary bridge at the tip apex, lateral tip–substrate
 //! friction (the lateral force does not enter the measured signal here) and the tip's inertia
 //! (the lever resonance is ~10⁵ rad/s, far above the stage servo rate at which this is solved).
 
 use nanopush_physics::cantilever::Cantilever;
 use nanopush_physics::contact::ContactPair;
-use nanopush_physics::params::Setup;
+use nanopush_physics::params::{HamakerSource, Setup};
 use nanopush_physics::roots::brent;
-use nanopush_physics::vdw;
+use nanopush_physics::tip_surface::TipSurface;
 
 /// The state of the apex over the substrate, with its contact hysteresis.
 #[derive(Debug, Clone)]
 pub struct TipSubstrate {
-    pair: ContactPair,
+    /// The tip–substrate pair and its laws (A_H explicit, see the module documentation).
+    laws: TipSurface,
     /// Lever vertical stiffness k_z = 1/C_zz, N/m.
     k_z: f64,
-    /// Apex radius r, m.
-    radius: f64,
-    /// Hamaker constant of tip–medium–substrate A_H, J.
-    hamaker: f64,
-    /// vdW cut-off (contact) separation z₀, m.
-    cutoff: f64,
-    vdw_model: nanopush_physics::params::VdwModel,
     in_contact: bool,
     /// Last contact radius (warm start), m.
     radius_a: f64,
@@ -64,27 +66,12 @@ impl TipSubstrate {
     pub fn new(setup: &Setup) -> Self {
         let lever = Cantilever::from_params(&setup.cantilever);
         let c = lever.lab_compliance();
-        let t = &setup.tip;
-        let s = &setup.substrate;
-        let e = &setup.environment;
-        let pair = ContactPair::new(
-            setup.model.contact,
-            t.radius,
-            t.youngs_modulus,
-            t.poisson_ratio,
-            s.youngs_modulus,
-            s.poisson_ratio,
-            e.work_of_adhesion,
-        );
+        let laws = TipSurface::with_hamaker_source(setup, HamakerSource::Explicit);
         let k_z = 1.0 / c[(2, 2)];
         Self {
-            fold_radius: fold_radius(&pair, k_z),
-            pair,
+            fold_radius: fold_radius(&laws.pair, k_z),
+            laws,
             k_z,
-            radius: t.radius,
-            hamaker: e.hamaker_constant,
-            cutoff: e.contact_separation,
-            vdw_model: setup.model.vdw,
             in_contact: false,
             radius_a: 0.0,
         }
@@ -107,7 +94,7 @@ impl TipSubstrate {
 
     /// Attraction F_vdW(g), N (positive magnitude), held at the cut-off below z₀.
     fn attraction(&self, gap: f64) -> f64 {
-        vdw::sphere_plane(self.vdw_model, self.hamaker, self.radius, gap, self.cutoff)
+        self.laws.vdw_attraction(gap)
     }
 
     /// Updates the apex for the undeflected apex gap `base_gap` g_b = z_b − h − r (m) and
@@ -122,14 +109,14 @@ impl TipSubstrate {
                 };
             }
             self.in_contact = true;
-            self.radius_a = self.pair.zero_load_radius();
+            self.radius_a = self.laws.pair.zero_load_radius();
         }
         match self.contact_radius(base_gap) {
             Some(a) => {
                 self.radius_a = a;
                 ApexState {
-                    force_z: self.pair.load_from_radius(a),
-                    gap: -self.pair.indentation_from_radius(a),
+                    force_z: self.laws.pair.load_from_radius(a),
+                    gap: -self.laws.pair.indentation_from_radius(a),
                     in_contact: true,
                 }
             }
@@ -148,8 +135,7 @@ impl TipSubstrate {
 
     /// The stable free gap for base gap g_b, m, or `None` past snap-in.
     fn free_gap(&self, base_gap: f64) -> Option<f64> {
-        let g_star = (self.hamaker * self.radius / (3.0 * self.k_z)).cbrt();
-        let g_low = g_star.max(self.cutoff);
+        let g_low = self.laws.snap_in_gap(self.k_z).max(self.laws.cutoff);
         let f = |g: f64| Some(g - base_gap + self.attraction(g) / self.k_z);
         let f_low = f(g_low)?;
         if base_gap <= g_low || f_low > 0.0 {
@@ -164,8 +150,8 @@ impl TipSubstrate {
         let k = self.k_z;
         let residual = |a: f64| {
             Some(
-                k * (-self.pair.indentation_from_radius(a) - base_gap)
-                    - self.pair.load_from_radius(a),
+                k * (-self.laws.pair.indentation_from_radius(a) - base_gap)
+                    - self.laws.pair.load_from_radius(a),
             )
         };
         let a_lo = self.fold_radius;
@@ -250,10 +236,31 @@ mod tests {
             state.force_z
         );
         let law = apex
+            .laws
             .pair
             .indentation(state.force_z)
             .expect("on the JKR branch");
         assert!((delta / law - 1.0).abs() < 1e-6, "{delta} vs {law}");
+    }
+
+    /// The parking model takes the explicit `environment.hamaker_constant` also under
+    /// `model.hamaker = combining`, where the tapping model's pair takes the combined
+    /// A_ts = (√A_tip − √A_medium)(√A_substrate − √A_medium).
+    #[test]
+    fn parking_takes_the_explicit_hamaker_constant() {
+        let mut s = setup();
+        s.model.hamaker = HamakerSource::Combining;
+        let apex = TipSubstrate::new(&s);
+        assert_eq!(apex.laws.hamaker, s.environment.hamaker_constant);
+        let e = &s.environment;
+        let m = e.hamaker_medium.sqrt();
+        let combined = (e.hamaker_tip.sqrt() - m) * (e.hamaker_substrate.sqrt() - m);
+        let tapping = TipSurface::from_setup(&s).hamaker;
+        assert!(
+            (tapping / combined - 1.0).abs() < 1e-12,
+            "{tapping} vs {combined}"
+        );
+        assert!((tapping / apex.laws.hamaker - 1.0).abs() > 0.1);
     }
 
     /// The pull-off load has the two JKR limits: a soft lever (load control) lets go at
@@ -269,7 +276,7 @@ mod tests {
         let p_disp = -5.0 / 6.0 * std::f64::consts::PI * w * r;
         let fold_load = |s: &Setup| {
             let apex = TipSubstrate::new(s);
-            apex.pair.load_from_radius(apex.fold_radius)
+            apex.laws.pair.load_from_radius(apex.fold_radius)
         };
         let mut soft = base.clone();
         soft.cantilever.thickness = 0.4e-6; // k = 0.017 N/m
@@ -282,7 +289,7 @@ mod tests {
 
         let mut apex = TipSubstrate::new(&base);
         let a_f = apex.fold_radius;
-        let g_f = -apex.pair.indentation_from_radius(a_f) - f_base / apex.vertical_stiffness();
+        let g_f = -apex.laws.pair.indentation_from_radius(a_f) - f_base / apex.vertical_stiffness();
         let mut g = 5e-9;
         while !apex.update(g).in_contact {
             g -= 0.01e-9;

@@ -11,8 +11,8 @@
 //! measured over 200 trials by `nanopush push --trials 200` and recorded in BENCHMARKS.md.
 
 use nanopush_controller::task::ParticleSelector;
+use nanopush_imaging::scan::AmplitudeLookup;
 use nanopush_physics::params::{Setup, Strategy};
-use nanopush_sim::scan::AmplitudeLookup;
 use nanopush_simafm::harness::{TaskSpec, run_simulated_task_with, trial};
 
 const TRIALS: u64 = 20;

@@ -5,9 +5,9 @@ use crate::scenario_args::ScenarioArgs;
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use nanopush_imaging::tapping::{self, ApproachCurve, Branch, Landmarks, TappingParams};
 use nanopush_io::Table;
 use nanopush_plot::{Figure, Marker, Panel, Series, Style};
-use nanopush_sim::tapping::{self, ApproachCurve, Branch, Landmarks, TappingParams};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

@@ -4,7 +4,6 @@
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use nanopush_image::{CentreMethod, DetectOptions, HeightMap, Segmentation, Tip};
-use nanopush_io::gwy::{DataField, read_path};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -77,35 +76,29 @@ struct Found {
     touches_border: bool,
 }
 
-fn select(file: &nanopush_io::gwy::GwyFile, channel: &str) -> anyhow::Result<(String, DataField)> {
-    let names: Vec<&str> = file.channels.iter().map(|c| c.title.as_str()).collect();
-    let pick = channel
+/// The channel `channel` (index or title) of the file's (title, map) channels.
+fn select(
+    mut channels: Vec<(String, HeightMap)>,
+    channel: &str,
+) -> anyhow::Result<(String, HeightMap)> {
+    let names: Vec<&str> = channels.iter().map(|c| c.0.as_str()).collect();
+    let index = channel
         .parse::<usize>()
         .ok()
-        .and_then(|i| file.channels.get(i))
-        .or_else(|| file.channels.iter().find(|c| c.title == channel))
+        .filter(|&i| i < channels.len())
+        .or_else(|| channels.iter().position(|c| c.0 == channel))
         .with_context(|| {
             format!(
                 "--channel {channel}: no such channel; the file has {}: {names:?}",
                 names.len()
             )
         })?;
-    Ok((pick.title.clone(), pick.field.clone()))
+    Ok(channels.swap_remove(index))
 }
 
 /// Runs `nanopush detect`.
 pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
-    let file = read_path(&args.file)?;
-    let (title, field) = select(&file, &args.channel)?;
-    let mut map = HeightMap {
-        xres: field.xres,
-        yres: field.yres,
-        xreal: field.xreal,
-        yreal: field.yreal,
-        xoff: field.xoff,
-        yoff: field.yoff,
-        data: field.data.clone(),
-    };
+    let (title, mut map) = select(nanopush_io::read_height_maps(&args.file)?, &args.channel)?;
     if !args.no_level {
         map = nanopush_image::level_rows(&nanopush_image::level_plane(&map));
     }
@@ -177,18 +170,14 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
         }
     }
     if let Some(path) = &args.plot {
+        let circles: Vec<_> = found.iter().map(|p| (p.x_m, p.y_m, p.radius_m)).collect();
         let fig = nanopush_plot::MapFigure {
-            title: format!("{} — {}", title, super::counted(found.len(), "particle")),
-            xres: map.xres,
-            yres: map.yres,
-            xreal: map.xreal,
-            yreal: map.yreal,
-            data: map.data.clone(),
-            circles: found
-                .iter()
-                .map(|p| (p.x_m - map.xoff, p.y_m - map.yoff, p.radius_m))
-                .collect(),
             scale_bar: None,
+            ..nanopush_plot::MapFigure::from_height_map(
+                &map,
+                format!("{} — {}", title, super::counted(found.len(), "particle")),
+                &circles,
+            )
         };
         fig.save_png(path)?;
         if !args.json {

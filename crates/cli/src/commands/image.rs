@@ -7,10 +7,9 @@ use crate::scenario_args::ScenarioArgs;
 use anyhow::{Context, bail};
 use clap::Args;
 use nanopush_image::HeightMap;
+use nanopush_imaging::sample::Sample;
+use nanopush_imaging::scan::{self, ScanRequest, ScanResult};
 use nanopush_io::Table;
-use nanopush_io::gwy::{Channel, DataField, GwyFile, write_path};
-use nanopush_sim::sample::Sample;
-use nanopush_sim::scan::{self, ScanRequest, ScanResult};
 use serde::Serialize;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
@@ -70,14 +69,6 @@ pub fn truth_path(path: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
-fn field(map: &HeightMap) -> anyhow::Result<DataField> {
-    Ok(
-        DataField::new(map.xres, map.yres, map.xreal, map.yreal, map.data.clone())?
-            .with_offsets(map.xoff, map.yoff)?
-            .with_units("m", "m"),
-    )
-}
-
 /// The image as a table of one column per image column: a rows × columns NPY array.
 fn image_table(map: &HeightMap, what: &str) -> Table {
     let mut t = Table::new();
@@ -94,20 +85,6 @@ fn image_table(map: &HeightMap, what: &str) -> Table {
     t
 }
 
-/// Writes one height map as a single-channel Gwyddion `.gwy` file titled `title`.
-pub fn write_gwy_map(path: &Path, map: &HeightMap, title: &str) -> anyhow::Result<()> {
-    let file = GwyFile {
-        channels: vec![Channel {
-            title: title.into(),
-            field: field(map)?,
-            mask: None,
-        }],
-        meta: vec![("Software".into(), "nanopush (simulated AFM)".into())],
-    };
-    write_path(path, &file)?;
-    Ok(())
-}
-
 fn write_image(path: &Path, res: &ScanResult, seed: u64) -> anyhow::Result<()> {
     let ext = path
         .extension()
@@ -115,43 +92,27 @@ fn write_image(path: &Path, res: &ScanResult, seed: u64) -> anyhow::Result<()> {
         .map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("gwy") => {
-            let file = GwyFile {
-                channels: vec![
-                    Channel {
-                        title: "Height (trace)".into(),
-                        field: field(&res.trace)?,
-                        mask: None,
-                    },
-                    Channel {
-                        title: "Height (retrace)".into(),
-                        field: field(&res.retrace)?,
-                        mask: None,
-                    },
+            let (scan_time, seed) = (format!("{} s", res.scan_time_s), seed.to_string());
+            nanopush_io::write_height_maps(
+                path,
+                &[
+                    ("Height (trace)", &res.trace),
+                    ("Height (retrace)", &res.retrace),
                 ],
-                meta: vec![
-                    ("Software".into(), "nanopush image (simulated)".into()),
-                    ("Scan time".into(), format!("{} s", res.scan_time_s)),
-                    ("Noise seed".into(), seed.to_string()),
+                &[
+                    ("Software", "nanopush image (simulated)"),
+                    ("Scan time", &scan_time),
+                    ("Noise seed", &seed),
                 ],
-            };
-            write_path(path, &file)?;
+            )?;
         }
         Some("png") => {
             let m = &res.trace;
-            let fig = nanopush_plot::MapFigure {
-                title: format!(
-                    "simulated tapping-mode image (trace), {}×{} px, {:.0} s",
-                    m.xres, m.yres, res.scan_time_s
-                ),
-                xres: m.xres,
-                yres: m.yres,
-                xreal: m.xreal,
-                yreal: m.yreal,
-                data: m.data.clone(),
-                circles: Vec::new(),
-                scale_bar: Some(nanopush_plot::MapFigure::scale_bar_length(m.xreal)),
-            };
-            fig.save_png(path)?;
+            let title = format!(
+                "simulated tapping-mode image (trace), {}×{} px, {:.0} s",
+                m.xres, m.yres, res.scan_time_s
+            );
+            nanopush_plot::MapFigure::from_height_map(m, title, &[]).save_png(path)?;
         }
         Some("npy") => {
             nanopush_io::write_npy(&image_table(&res.trace, "trace"), path)?;

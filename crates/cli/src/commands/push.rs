@@ -226,26 +226,20 @@ pub fn write_task(
 /// the detected particles circled, axes in stage coordinates, µm).
 fn write_scan(scan: &nanopush_instrument::Scan, stem: &Path, what: &str) -> anyhow::Result<()> {
     let m = &scan.map;
-    super::image::write_gwy_map(&stem.with_extension("gwy"), m, &format!("Height ({what})"))?;
+    nanopush_io::write_height_maps(
+        stem.with_extension("gwy"),
+        &[(&format!("Height ({what})"), m)],
+        &[("Software", "nanopush (simulated AFM)")],
+    )?;
     let found = nanopush_image::detect(m, &nanopush_image::DetectOptions::default());
-    let fig = nanopush_plot::MapFigure {
-        title: format!(
-            "tapping-mode image {what}: {}×{} px, {}",
-            m.xres,
-            m.yres,
-            super::counted(found.len(), "particle")
-        ),
-        xres: m.xres,
-        yres: m.yres,
-        xreal: m.xreal,
-        yreal: m.yreal,
-        data: m.data.clone(),
-        circles: found
-            .iter()
-            .map(|p| (p.x - m.xoff, p.y - m.yoff, p.radius))
-            .collect(),
-        scale_bar: Some(nanopush_plot::MapFigure::scale_bar_length(m.xreal)),
-    };
+    let title = format!(
+        "tapping-mode image {what}: {}×{} px, {}",
+        m.xres,
+        m.yres,
+        super::counted(found.len(), "particle")
+    );
+    let circles: Vec<_> = found.iter().map(|p| (p.x, p.y, p.radius)).collect();
+    let fig = nanopush_plot::MapFigure::from_height_map(m, title, &circles);
     // axes in stage coordinates (the frame the report's positions use), not from the corner
     fig.save_png_at(&stem.with_extension("png"), [m.xoff, m.yoff])?;
     Ok(())
@@ -696,7 +690,7 @@ pub fn monte_carlo(
             .from_writer(std::fs::OpenOptions::new().append(true).open(&path)?);
     }
     // every trial shares the scenario's imaging physics: one amplitude–distance lookup
-    let lookup = nanopush_sim::scan::AmplitudeLookup::from_setup(setup)?;
+    let lookup = nanopush_imaging::scan::AmplitudeLookup::from_setup(setup)?;
     let stop = std::sync::Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();

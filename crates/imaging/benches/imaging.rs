@@ -6,10 +6,10 @@
 //! lookup:`).
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use nanopush_imaging::sample::{Grid, Sample, SampleParticle};
+use nanopush_imaging::scan::{AmplitudeLookup, ScanRequest, scan_with};
+use nanopush_imaging::tapping::{Settling, TappingParams, approach_curve};
 use nanopush_scenario::ScenarioBuilder;
-use nanopush_sim::sample::{Grid, Sample, SampleParticle};
-use nanopush_sim::scan::{AmplitudeLookup, ScanRequest, scan_with};
-use nanopush_sim::tapping::{Settling, TappingParams, approach_curve};
 
 fn bench(c: &mut Criterion) {
     let nm = 1e-9;

@@ -5,11 +5,12 @@
 //! 10 lock-in cycles (instead of 0.5 nm, 5·Q = 500 and 20); the tolerance check settles 300
 //! cycles from the free state at each separation.
 
-use nanopush_scenario::ScenarioBuilder;
-use nanopush_sim::tapping::{
-    ApproachCurve, Branch, LeverState, Oscillator, Settling, TappingParams, TipSample,
-    approach_curve, approach_curve_with_progress, landmarks, run_point,
+use nanopush_imaging::tapping::{
+    ApproachCurve, Branch, LeverState, Oscillator, Settling, TappingParams, approach_curve,
+    approach_curve_with_progress, landmarks, run_point,
 };
+use nanopush_physics::tip_surface::TipSurface;
+use nanopush_scenario::ScenarioBuilder;
 use std::sync::OnceLock;
 
 fn setup(sets: &[&str]) -> nanopush_scenario::Scenario {
@@ -110,7 +111,7 @@ fn tenfold_tolerance_tightening_changes_amplitude_by_less_than_0_1_percent() {
     let s = setup(&[]);
     let a0 = 100e-9;
     let osc = Oscillator::from_setup(&s, a0, None);
-    let ts = TipSample::from_setup(&s);
+    let ts = TipSurface::from_setup(&s);
     for d in [80e-9, 50e-9, 20e-9] {
         let amp = |tol: f64| {
             let mut state = LeverState::free(a0, osc.drive_angular_frequency);
@@ -131,7 +132,7 @@ fn tenfold_tolerance_tightening_changes_amplitude_by_less_than_0_1_percent() {
 
 #[test]
 fn force_law_limits() {
-    let ts = TipSample::from_setup(&setup(&[]));
+    let ts = TipSurface::from_setup(&setup(&[]));
     let no = nanopush_physics::capillary::Bridge { formed: false };
     let yes = nanopush_physics::capillary::Bridge { formed: true };
     // out of contact: vdW only; the exact sphere–plane force is (2r/(D+2r))² = 0.907 of the

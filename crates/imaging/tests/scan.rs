@@ -1,5 +1,5 @@
 //! Image formation (MODEL.md §9.3–9.5) and the done-when criteria of issue 4: detection on
-//! images simulated by `nanopush_sim::scan`, scored against the ground truth that travels
+//! images simulated by `nanopush_imaging::scan`, scored against the ground truth that travels
 //! with them.
 //!
 //! The amplitude–distance lookup is computed with 100 settling cycles and a 1 nm grid (the
@@ -9,9 +9,9 @@
 use nanopush_image::{
     DetectOptions, Segmentation, combine_trace_retrace, detect, level_plane, level_rows, score,
 };
+use nanopush_imaging::sample::{Sample, SampleParticle};
+use nanopush_imaging::scan::{AmplitudeLookup, ScanRequest, ScanResult, scan_with};
 use nanopush_scenario::{ScenarioBuilder, Setup};
-use nanopush_sim::sample::{Sample, SampleParticle};
-use nanopush_sim::scan::{AmplitudeLookup, ScanRequest, ScanResult, scan_with};
 use std::sync::OnceLock;
 
 const NM: f64 = 1e-9;
@@ -362,7 +362,7 @@ fn imaging_force_check_compares_the_setpoint_force_with_static_friction() {
 
 #[test]
 fn oversampling_stops_at_a_quarter_of_the_smallest_radius() {
-    use nanopush_sim::scan::oversampling;
+    use nanopush_imaging::scan::oversampling;
     // 50 nm pixels, 20 nm tip: 4× (12.5 nm ≥ 5 nm); 5 nm pixels: none; 7.5 nm particle: 2×
     assert_eq!(oversampling(4, 50.0 * NM, 20.0 * NM), 4);
     assert_eq!(oversampling(4, 5.0 * NM, 20.0 * NM), 1);

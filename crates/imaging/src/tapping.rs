@@ -10,9 +10,10 @@
 //! F_ts(D) = (4/3)·E*_ts·√r·(z₀ − D)^(3/2) − F_sp(z₀; r) − F_cap(D)         D < z₀
 //! ```
 //!
-//! F_ts is positive when repulsive. For each rest separation on a grid (approach: d falling
-//! from 1.5·A₀ to 0; retract: back up), starting from the previous point's final state and
-//! capillary-bridge flag, the lever is integrated for the settling cycles (default 5·Q), then
+//! F_ts is positive when repulsive; the law and the constants of the tip–substrate pair are
+//! `nanopush_physics::tip_surface::TipSurface` (A_H by the `model.hamaker` rule). For each
+//! rest separation on a grid (approach: d falling from 1.5·A₀ to 0; retract: back up),
+//! starting from the previous point's final state and capillary-bridge flag, the lever is integrated for the settling cycles (default 5·Q), then
 //! the first harmonic is locked in over 20 cycles: amplitude A, phase lag φ (z ≈ A·cos(ω_d·t − φ),
 //! φ = π/2 free at resonance), the peak repulsive force and the mean force.
 //!
@@ -35,12 +36,10 @@
 //!
 //! Pure: no I/O, no clock, no randomness. SI units at the interface.
 
-use nanopush_physics::budget;
 use nanopush_physics::cantilever::Cantilever;
-use nanopush_physics::capillary::{self, Bridge};
-use nanopush_physics::contact::effective_modulus;
-use nanopush_physics::params::{CapillaryProfile, HamakerSource, Setup, VdwModel};
-use nanopush_physics::vdw;
+use nanopush_physics::capillary::Bridge;
+use nanopush_physics::params::Setup;
+use nanopush_physics::tip_surface::TipSurface;
 use ode_solvers::{Dopri5, System, Vector2};
 use serde::Serialize;
 use std::cell::Cell;
@@ -160,120 +159,6 @@ pub enum TappingError {
         /// The solver's message.
         message: String,
     },
-}
-
-/// The tip–sample force law F_ts(D) of MODEL.md §9.2: the tip apex (radius r) on the flat
-/// substrate. All fields SI.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TipSample {
-    /// Tip apex radius r, m.
-    pub radius: f64,
-    /// Tip–substrate Hamaker constant A_H, J.
-    pub hamaker: f64,
-    /// van der Waals form (exact or Derjaguin), `model.vdw`.
-    pub vdw: VdwModel,
-    /// Contact cut-off z₀, m.
-    pub cutoff: f64,
-    /// Tip–substrate contact modulus E*_ts, Pa.
-    pub e_star: f64,
-    /// Capillary force at contact F_cap,0 = 4πr(γcosθ + γ_SL), N.
-    pub capillary_contact: f64,
-    /// Capillary profile while the bridge exists, `model.capillary`.
-    pub profile: CapillaryProfile,
-    /// Water-film thickness e_f, m.
-    pub film_thickness: f64,
-    /// Meniscus break length d_b, m.
-    pub break_length: f64,
-}
-
-impl TipSample {
-    /// The tip–substrate force law of a set-up.
-    ///
-    /// - E*_ts from [`effective_modulus`] of tip and substrate;
-    /// - A_H: `environment.hamaker_constant`, or with `model.hamaker = combining` the rule
-    ///   A_ts = combine(A_tip, A_substrate; A_medium);
-    /// - F_cap,0 = 4πr(γ·cosθ_w + γ_SL) ([`capillary::contact_force`]), 0 with `capillary = off`;
-    /// - e_f from [`budget::water`], d_b from [`capillary::break_length`] with the JKR length
-    ///   of the tip–substrate pair (radius r, K = (4/3)E*_ts), as `budget.rs` does per pair.
-    pub fn from_setup(setup: &Setup) -> Self {
-        let (t, s, e, m) = (
-            &setup.tip,
-            &setup.substrate,
-            &setup.environment,
-            &setup.model,
-        );
-        let e_star = effective_modulus(
-            t.youngs_modulus,
-            t.poisson_ratio,
-            s.youngs_modulus,
-            s.poisson_ratio,
-        );
-        let hamaker = match m.hamaker {
-            HamakerSource::Explicit => e.hamaker_constant,
-            HamakerSource::Combining => {
-                vdw::combine_through_medium(e.hamaker_tip, e.hamaker_substrate, e.hamaker_medium)
-            }
-        };
-        let capillary_contact = match m.capillary {
-            CapillaryProfile::Off => 0.0,
-            _ => capillary::contact_force(
-                t.radius,
-                e.water_surface_tension,
-                e.water_contact_angle().cos(),
-                e.solid_liquid_tension,
-            ),
-        };
-        let film_thickness = budget::water(setup).film_thickness;
-        let ell = capillary::jkr_length(e.work_of_adhesion, t.radius, 4.0 / 3.0 * e_star);
-        let break_length =
-            capillary::break_length(m.break_length, film_thickness, ell, e.break_length);
-        Self {
-            radius: t.radius,
-            hamaker,
-            vdw: m.vdw,
-            cutoff: e.contact_separation,
-            e_star,
-            capillary_contact,
-            profile: m.capillary,
-            film_thickness,
-            break_length,
-        }
-    }
-
-    /// Capillary attraction F_cap(D), N (positive magnitude): with the bridge formed, the
-    /// `model.capillary` profile of the gap beyond contact (D − z₀)⁺, so it equals F_cap,0 in
-    /// contact (the convention of `budget::force_curves`); 0 without a bridge.
-    pub fn capillary(&self, gap: f64, bridge: Bridge) -> f64 {
-        bridge.force(
-            self.profile,
-            self.capillary_contact,
-            (gap - self.cutoff).max(0.0),
-            self.break_length,
-        )
-    }
-
-    /// Tip–sample force F_ts(D), N, positive when repulsive (MODEL.md §9.2):
-    ///
-    /// - D ≥ z₀: F_ts = −F_sp(D; r) − F_cap(D);
-    /// - D < z₀: F_ts = (4/3)·E*_ts·√r·(z₀ − D)^(3/2) − F_sp(z₀; r) − F_cap(D) (DMT: Hertz
-    ///   repulsion of the indentation z₀ − D, adhesion held at its contact value).
-    ///
-    /// Symbols: D surface separation of the apex, m; r tip radius, m; E*_ts contact modulus,
-    /// Pa; F_sp the sphere–plane van der Waals attraction ([`vdw::sphere_plane`], held at z₀).
-    /// Regime: continuum, non-retarded vdW; Hertzian indentation small compared with r.
-    /// Source: MODEL.md §9.2; Derjaguin, Muller & Toporov (1975); Maugis (2000) §5;
-    /// Israelachvili 3rd ed. §13.3 (F_sp), seed (4) (F_cap,0).
-    pub fn force(&self, gap: f64, bridge: Bridge) -> f64 {
-        let attraction = vdw::sphere_plane(self.vdw, self.hamaker, self.radius, gap, self.cutoff)
-            + self.capillary(gap, bridge);
-        let indentation = self.cutoff - gap;
-        let repulsion = if indentation > 0.0 {
-            4.0 / 3.0 * self.e_star * self.radius.sqrt() * indentation.powf(1.5)
-        } else {
-            0.0
-        };
-        repulsion - attraction
-    }
 }
 
 /// The driven point-mass lever of MODEL.md §9.2. All fields SI.
@@ -426,7 +311,7 @@ impl ApproachCurve {
 
 /// Scaled model: nm, µs; accelerations in nm/µs².
 struct Scaled {
-    ts: TipSample,
+    ts: TipSurface,
     /// k/m, 1/µs².
     k_m: f64,
     /// c/m, 1/µs.
@@ -440,7 +325,7 @@ struct Scaled {
 }
 
 impl Scaled {
-    fn new(osc: &Oscillator, ts: &TipSample) -> Self {
+    fn new(osc: &Oscillator, ts: &TipSurface) -> Self {
         Self {
             ts: *ts,
             k_m: osc.stiffness / osc.mass * US * US,
@@ -710,7 +595,7 @@ fn run_cycles(
 #[allow(clippy::too_many_arguments)]
 pub fn run_point(
     osc: &Oscillator,
-    ts: &TipSample,
+    ts: &TipSurface,
     d: f64,
     branch: Branch,
     state: &mut LeverState,
@@ -731,7 +616,7 @@ pub fn run_point(
 /// counters, once the lock-in window and the tolerance are checked.
 fn point_model(
     osc: &Oscillator,
-    ts: &TipSample,
+    ts: &TipSurface,
     lockin: u32,
     tolerance: f64,
     free_amplitude: f64,
@@ -834,7 +719,7 @@ pub const SHOOTING_RETRY_CYCLES: u32 = 25;
 #[allow(clippy::too_many_arguments)]
 pub fn steady_point(
     osc: &Oscillator,
-    ts: &TipSample,
+    ts: &TipSurface,
     d: f64,
     branch: Branch,
     state: &mut LeverState,
@@ -1000,7 +885,7 @@ pub fn approach_curve_with_progress(
     )?;
     let n = n as u32;
     let osc = Oscillator::from_setup(setup, a0, params.drive_frequency);
-    let ts = TipSample::from_setup(setup);
+    let ts = TipSurface::from_setup(setup);
     let settle = params.settle_cycles_for(setup.cantilever.quality_factor);
     let mut state = LeverState::free(a0, osc.drive_angular_frequency);
     let mut stats = TappingStats::default();
