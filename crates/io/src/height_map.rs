@@ -100,7 +100,12 @@ mod tests {
         let f = DataField::try_from(&m).unwrap();
         assert_eq!((f.si_unit_xy.as_str(), f.si_unit_z.as_str()), ("m", "m"));
         assert_eq!(f.get(1, 2), Some(6e-9));
-        assert_eq!(f.pixel_centre(1, 2), m.pixel_centre(1, 2));
+        // centre of row 1, column 2: (−1 + 2.5·1, 2 + 1.5·0.5) µm
+        let (x, y) = f.pixel_centre(1, 2);
+        assert!(
+            (x - 1.5e-6).abs() < 1e-18 && (y - 2.75e-6).abs() < 1e-18,
+            "{x} {y}"
+        );
         assert_eq!(HeightMap::from(&f), m);
     }
 

@@ -128,9 +128,9 @@ impl TipSurface {
 
     /// The gap below which a lever of vertical stiffness `stiffness` k (N/m) cannot hold the
     /// apex against the vdW attraction, m: g* = (A_H·r/(3k))^(1/3), where the Derjaguin
-    /// gradient dF/dD = A_H·r/(3D³) equals k (snap-in). Regime: the Derjaguin sphere–plane
-    /// law, D ≪ r. Source: Israelachvili 3rd ed. §13.3; Butt, Cappella & Kappl, Surf. Sci.
-    /// Rep. 59 (2005) §2.
+    /// gradient dF/dD = A_H·r/(3D³) equals k (snap-in, the jump to contact). Regime: the
+    /// Derjaguin sphere–plane law, D ≪ r. Source: MODEL.md §5.4; Israelachvili 3rd ed. §13.3
+    /// (the force); Butt, Cappella & Kappl, Surf. Sci. Rep. 59 (2005) 1 (the jump to contact).
     pub fn snap_in_gap(&self, stiffness: f64) -> f64 {
         (self.hamaker * self.radius / (3.0 * stiffness)).cbrt()
     }
