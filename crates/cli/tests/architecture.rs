@@ -103,6 +103,14 @@ fn allowed_external(name: &str) -> Option<&'static [&'static str]> {
         "nanopush-sim" => &[
             "nalgebra",
             "ode_solvers",
+            "rand",
+            "rand_pcg",
+            "rand_distr",
+            "serde",
+            "thiserror",
+        ],
+        "nanopush-imaging" => &[
+            "ode_solvers",
             "rayon",
             "rand",
             "rand_pcg",
