@@ -41,6 +41,7 @@
 
 use crate::events::{Detection, DetectorParams, Events, OnlineDetector, Phase};
 use serde::Serialize;
+use crate::validate::{TraceError, check_trace};
 
 /// Minimum number of stick–slip cycles (MODEL.md §11.2).
 const MIN_CYCLES: u32 = 3;
@@ -551,13 +552,21 @@ impl OnlineAnalyzer {
     }
 }
 
-/// Offline analysis of a whole trace (the online analyzer over every sample).
-pub fn analyze(positions_m: &[f64], forces_n: &[f64], params: ClassifierParams) -> Analysis {
+/// Offline analysis of a whole trace: stage positions along the push (m) and measured forces
+/// (N), one per sample. The trace is checked first ([`check_trace`]: lengths, at least
+/// [`min_samples`](crate::validate::min_samples), finite values, an advancing position axis);
+/// then the online analyzer runs over every sample.
+pub fn analyze(
+    positions_m: &[f64],
+    forces_n: &[f64],
+    params: ClassifierParams,
+) -> Result<Analysis, TraceError> {
+    check_trace(positions_m, forces_n, &params.detector)?;
     let mut a = OnlineAnalyzer::new(params);
     for (&y, &f) in positions_m.iter().zip(forces_n) {
         a.push(y, f);
     }
-    a.analysis()
+    Ok(a.analysis())
 }
 
 #[cfg(test)]
@@ -587,7 +596,7 @@ mod tests {
     #[test]
     fn flat_plateau_is_sliding() {
         let (y, f) = trace(|_| 38e-9, 300);
-        let a = analyze(&y, &f, params());
+        let a = analyze(&y, &f, params()).unwrap();
         assert_eq!(a.behaviour, Behaviour::Sliding);
         assert_eq!(a.confidence, 1.0);
     }
@@ -597,7 +606,7 @@ mod tests {
     #[test]
     fn saw_tooth_at_the_stick_slope_is_stick_slip() {
         let (y, f) = trace(|j| 8e-9 + 8e-9 * (j % 5) as f64, 300);
-        let a = analyze(&y, &f, params());
+        let a = analyze(&y, &f, params()).unwrap();
         assert_eq!(a.behaviour, Behaviour::StickSlip, "{:?}", a.features);
     }
 
@@ -606,7 +615,7 @@ mod tests {
     #[test]
     fn periodic_dips_are_rolling() {
         let (y, f) = trace(|j| if j % 10 == 5 { 24e-9 } else { 40e-9 }, 300);
-        let a = analyze(&y, &f, params());
+        let a = analyze(&y, &f, params()).unwrap();
         assert_eq!(a.behaviour, Behaviour::Rolling, "{:?}", a.features);
         assert!((a.features.dip_period_m - 10e-9).abs() < 1e-12);
     }
@@ -618,10 +627,10 @@ mod tests {
         let f: Vec<f64> = (0..100)
             .map(|i| if i < 20 { 0.0 } else { 5e-9 * (i - 19) as f64 })
             .collect();
-        assert_eq!(analyze(&y, &f, params()).behaviour, Behaviour::NoMotion);
+        assert_eq!(analyze(&y, &f, params()).unwrap().behaviour, Behaviour::NoMotion);
         // a force that bends down to zero over 100 samples (a tip riding over) is contact lost
         let (y, f) = trace(|j| (38e-9 * (1.0 - j as f64 / 100.0)).max(0.0), 300);
-        assert_eq!(analyze(&y, &f, params()).behaviour, Behaviour::ContactLost);
+        assert_eq!(analyze(&y, &f, params()).unwrap().behaviour, Behaviour::ContactLost);
     }
 
     /// E, a trough, one second peak and D within 2R: rotation.
@@ -636,7 +645,7 @@ mod tests {
             },
             400,
         );
-        let a = analyze(&y, &f, params());
+        let a = analyze(&y, &f, params()).unwrap();
         assert_eq!(a.behaviour, Behaviour::Rotation, "{:?}", a.features);
     }
 
@@ -645,7 +654,7 @@ mod tests {
     #[test]
     fn quick_loss_from_the_sliding_level_is_rotation() {
         let (y, f) = trace(|j| if j < 200 { 38e-9 } else { 0.0 }, 400);
-        let a = analyze(&y, &f, params());
+        let a = analyze(&y, &f, params()).unwrap();
         assert_eq!(a.behaviour, Behaviour::Rotation, "{:?}", a.features);
         assert_eq!(a.confidence, 0.5 + 0.5 * 1.0);
     }

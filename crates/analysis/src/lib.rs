@@ -15,6 +15,8 @@
 //!   force through the model (the height closure of MODEL.md §6.5 inverted for the force).
 //! - [`estimate`]: friction and adhesion estimates from the shearing and sliding forces.
 //! - [`evaluate`]: confusion matrix and landmark-index errors against ground truth.
+//! - [`validate`]: what the offline [`analyze`] accepts as a trace ([`check_trace`]); a trace
+//!   it cannot interpret is a [`TraceError`] with the reason.
 //!
 //! Pure: no files, terminal, clock or randomness. SI units throughout (m, N, s).
 
@@ -23,6 +25,7 @@ pub mod estimate;
 pub mod evaluate;
 pub mod events;
 pub mod predict;
+pub mod validate;
 
 pub use behaviour::{
     Analysis, Behaviour, ClassifierParams, Features, OnlineAnalyzer, Update, analyze,
@@ -33,3 +36,4 @@ pub use events::{
     Detection, DetectorParams, EventKind, Events, Landmark, OnlineDetector, detect_events,
 };
 pub use predict::{ParticleEstimate, Predictor};
+pub use validate::{MAX_BACKTRACK, TraceError, check_trace, min_samples};

@@ -112,8 +112,16 @@ impl Errors<'_> {
     }
 }
 
-fn parse(bytes: &[u8], spec: &CsvSpec, source: Option<&Path>) -> Result<Table, IoError> {
-    let errors = Errors { source };
+/// Whether `first` is a header row: as `spec.has_header` says, else when any field is not a
+/// number.
+fn is_header(first: &Record, spec: &CsvSpec) -> bool {
+    spec.has_header
+        .unwrap_or_else(|| first.fields.iter().any(|f| f.parse::<f64>().is_err()))
+}
+
+/// The rows of the input (BOM stripped, UTF-8 checked, split at the delimiter), or the error
+/// of an empty input.
+fn records(bytes: &[u8], spec: &CsvSpec, errors: &Errors) -> Result<Vec<Record>, IoError> {
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let text = std::str::from_utf8(bytes).map_err(|e| {
         let line = 1 + bytes[..e.valid_up_to()]
@@ -132,11 +140,33 @@ fn parse(bytes: &[u8], spec: &CsvSpec, source: Option<&Path>) -> Result<Table, I
     let records = if delimiter == b' ' {
         split_whitespace(text)
     } else {
-        split_delimited(text, delimiter, &errors)?
+        split_delimited(text, delimiter, errors)?
     };
-    let Some(first) = records.first() else {
+    if records.is_empty() {
         return Err(errors.at(1, None, CsvProblem::Empty));
-    };
+    }
+    Ok(records)
+}
+
+/// The header of a delimited text file as [`read_csv`] judges it with `spec` (its
+/// `has_header` and `delimiter`): `Some(names)` when the first row is a header, `None` when it
+/// is data. Errors name the file and line: unreadable or empty input, bad quoting.
+pub fn read_csv_header(
+    path: impl AsRef<Path>,
+    spec: &CsvSpec,
+) -> Result<Option<Vec<String>>, IoError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
+    let errors = Errors { source: Some(path) };
+    let records = records(&bytes, spec, &errors)?;
+    let first = &records[0];
+    Ok(is_header(first, spec).then(|| first.fields.clone()))
+}
+
+fn parse(bytes: &[u8], spec: &CsvSpec, source: Option<&Path>) -> Result<Table, IoError> {
+    let errors = Errors { source };
+    let records = records(bytes, spec, &errors)?;
+    let first = &records[0];
     let width = first.fields.len();
     if let Some(r) = records.iter().find(|r| r.fields.len() != width) {
         return Err(errors.at(
@@ -149,9 +179,7 @@ fn parse(bytes: &[u8], spec: &CsvSpec, source: Option<&Path>) -> Result<Table, I
             },
         ));
     }
-    let has_header = spec
-        .has_header
-        .unwrap_or_else(|| first.fields.iter().any(|f| f.parse::<f64>().is_err()));
+    let has_header = is_header(first, spec);
     let header = has_header.then_some(first);
     let rows = if has_header {
         &records[1..]

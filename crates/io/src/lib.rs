@@ -14,6 +14,8 @@
 //! - NPY: [`write_npy`] writes one 2-D little-endian float64 array plus a JSON sidecar
 //!   (`trace.npy.json`) describing the columns; [`write_columns_json`] writes the same sidecar
 //!   beside a CSV file.
+//! - Push traces ([`trace`]): the `trace.csv` / `trace.npy` schema (names, units, order, the
+//!   mode labels) and [`PushTrace`], its plain-data form with the writer and the reader.
 //! - JSON: [`write_json`] for any `Serialize` value (pretty, trailing newline).
 //! - Gwyddion images ([`gwy`]): native `.gwy` files ([`read_gwy`] reads the new `GWYP` and old
 //!   `GWYO` formats, [`write_gwy`] writes `GWYP`) and Simple Field `.gsf` files ([`read_gsf`],
@@ -29,10 +31,12 @@ pub mod gwy;
 mod json;
 mod npy;
 mod table;
+pub mod trace;
 
-pub use delimited::{CsvSpec, read_csv, read_csv_reader, write_csv};
+pub use delimited::{CsvSpec, read_csv, read_csv_header, read_csv_reader, write_csv};
 pub use error::{ColumnProblem, CsvProblem, IoError, Location};
 pub use gwy::{Channel, DataField, GwyError, GwyFile, read_gsf, read_gwy, write_gsf, write_gwy};
 pub use json::{ColumnDoc, ColumnsDoc, write_columns_json, write_json};
 pub use npy::{sidecar_path, write_npy};
 pub use table::{Column, ColumnData, MAX_LABELS, Table, check_monotonic};
+pub use trace::PushTrace;
