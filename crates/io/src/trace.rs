@@ -281,6 +281,12 @@ impl PushTrace {
     /// ignored). Errors name the file, line and column: a missing column (with the header's
     /// names), text in a number, NaN or infinity, an unknown mode.
     pub fn read_csv(path: impl AsRef<Path>) -> Result<Self, TraceError> {
+        Self::read_csv_with_lines(path).map(|(trace, _)| trace)
+    }
+
+    /// [`PushTrace::read_csv`], with the 1-based file line of each sample (for messages about
+    /// a sample).
+    pub fn read_csv_with_lines(path: impl AsRef<Path>) -> Result<(Self, Vec<u64>), TraceError> {
         let path = path.as_ref();
         let spec = CsvSpec {
             columns: Some(COLUMNS.iter().map(|c| c.name.to_owned()).collect()),
@@ -289,14 +295,15 @@ impl PushTrace {
             label_columns: vec![MODE.to_owned()],
         };
         let table = crate::read_csv(path, &spec)?;
-        Self::from_table(&table).map_err(|e| match e {
+        let trace = Self::from_table(&table).map_err(|e| match e {
             TraceError::UnknownMode { line, found, .. } => TraceError::UnknownMode {
                 path: Some(path.to_owned()),
                 line,
                 found,
             },
             other => other,
-        })
+        })?;
+        Ok((trace, table.row_lines.unwrap_or_default()))
     }
 }
 

@@ -1,11 +1,14 @@
 //! `nanopush analyze`: the landmarks, behaviour and friction estimates of a force trace
 //! (MODEL.md §8.1, §11), or the scores of the analysis over a labelled dataset.
 //!
-//! Input: the simulator's `trace.csv` (columns `t_s`, `stage_y_m`, `force_measured_n` are used)
-//! or a generic CSV whose first two or three columns are position, force and optionally time
-//! (`--columns position,force[,time]`, units by `--position-unit`, `--force-unit`,
-//! `--time-unit`). Errors name the line and column: missing columns, text in a number, time
-//! that does not increase, an empty file.
+//! Input: the simulator's `trace.csv` (the schema of `nanopush_io::trace`; `stage_y_m`,
+//! `force_measured_n` and `t_s` are used) or, with `--columns POS,FORCE[,TIME]`, any delimited
+//! text: each entry is a header name when the file has a header (each must exist) or a 0-based
+//! column number (with or without a header); units by `--position-unit`, `--force-unit`,
+//! `--time-unit`. Errors name the line and column: missing columns, text in a number, time that
+//! does not increase, an empty file. A trace the detectors cannot interpret (too few samples,
+//! a constant or non-monotonic position axis, non-finite values) is refused with the reason
+//! (`nanopush_analysis::check_trace`).
 
 use crate::scenario_args::ScenarioArgs;
 use anyhow::{Context, bail};
@@ -14,7 +17,7 @@ use nanopush_analysis::{
     Analysis, Behaviour, ClassifierParams, Confusion, DetectorParams, EventErrors, Landmark,
     Predictor, analyze, estimate_friction,
 };
-use nanopush_io::{CsvSpec, IoError, Table};
+use nanopush_io::{CsvSpec, IoError, PushTrace, Table, trace};
 use nanopush_plot::{Figure, Marker, Panel, Series, Style};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
@@ -32,8 +35,12 @@ pub struct AnalyzeArgs {
     /// Draw the force trace with the landmarks (.svg or .png).
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
-    /// Generic CSV: the meaning of its first columns, `position,force` or `position,force,time`.
-    #[arg(long, value_delimiter = ',', value_name = "LIST")]
+    /// Read a generic delimited file: which columns hold the stage position, the force and
+    /// optionally the time, `POS,FORCE[,TIME]`. Each entry is a header name when the file has a
+    /// header (every name must be in it) or a 0-based column number (`0,1,2`; the only form
+    /// for a file without a header). Without --columns the file must be the simulator's
+    /// trace.csv.
+    #[arg(long, value_delimiter = ',', value_name = "POS,FORCE[,TIME]")]
     pub columns: Option<Vec<String>>,
     /// Unit of the position column of a generic CSV: m, um or nm.
     #[arg(long, default_value = "m")]
@@ -69,6 +76,8 @@ pub struct Trace {
     pub interval_s: Option<f64>,
     /// Particle position of a simulator trace (ground truth), m.
     pub particle: Option<Vec<f64>>,
+    /// The 1-based file line of each sample (for messages).
+    pub lines: Vec<u64>,
 }
 
 fn unit(name: &str, value: &str, allowed: &[(&str, f64)]) -> anyhow::Result<f64> {
@@ -96,72 +105,160 @@ fn column(table: &Table, name: &str) -> Vec<f64> {
         .unwrap_or_default()
 }
 
-/// Reads a trace: the simulator's format when `columns` is `None`, else a generic CSV.
-pub fn read_trace(
+/// The mean sampling interval of a time column, s.
+fn interval(t: &[f64], scale: f64) -> Option<f64> {
+    (t.len() >= 2).then(|| scale * (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64)
+}
+
+/// Refuses a time column that does not increase, naming the line and the file's column.
+fn check_time(path: &Path, table: &Table, name: &str, file_column: usize) -> anyhow::Result<()> {
+    nanopush_io::check_monotonic(table, name).map_err(|e| match e {
+        IoError::NotIncreasing {
+            line: Some(line),
+            value,
+            previous,
+            ..
+        } => anyhow::anyhow!(
+            "{}: line {line}, column {file_column} (`{name}`): time must increase; {value:e} follows {previous:e}",
+            path.display()
+        ),
+        other => other.into(),
+    })
+}
+
+/// Reads the simulator's trace.csv.
+pub fn read_sim_trace(path: &Path) -> anyhow::Result<Trace> {
+    let (t, lines) = PushTrace::read_csv_with_lines(path)?;
+    let mut time = Table::new();
+    time.push_f64(trace::TIME, "s", "time", t.t_s.clone());
+    time.row_lines = Some(lines.clone());
+    let time_column = 1 + trace::COLUMNS
+        .iter()
+        .position(|c| c.name == trace::TIME)
+        .unwrap_or(0);
+    check_time(path, &time, trace::TIME, time_column)?;
+    Ok(Trace {
+        interval_s: interval(&t.t_s, 1.0),
+        position: t.stage_y_m,
+        force: t.force_measured_n,
+        particle: Some(t.particle_y_m),
+        lines,
+    })
+}
+
+/// Reads a generic delimited trace by the `--columns` rule: `columns` is `POS,FORCE[,TIME]`,
+/// each a header name (when the file has a header) or a 0-based column number; `scale` the
+/// SI factors of position, force and time.
+pub fn read_generic_trace(
     path: &Path,
-    columns: Option<&[String]>,
+    columns: &[String],
     scale: (f64, f64, f64),
 ) -> anyhow::Result<Trace> {
-    let (names, time_column, generic): (Vec<String>, usize, bool) = match columns {
-        None => (
-            ["stage_y_m", "force_measured_n", "t_s"]
-                .map(String::from)
-                .to_vec(),
-            1,
-            false,
-        ),
-        Some(c) => {
-            let ok = matches!(c, [p, f] if p == "position" && f == "force")
-                || matches!(c, [p, f, t] if p == "position" && f == "force" && t == "time");
-            if !ok {
-                bail!(
-                    "`--columns` = `{}`: allowed: `position,force` or `position,force,time`",
-                    c.join(",")
-                );
-            }
-            (c.to_vec(), 3, true)
+    let given = columns.join(",");
+    if !(2..=3).contains(&columns.len()) {
+        bail!(
+            "`--columns` = `{given}`: give 2 or 3 entries, POS,FORCE or POS,FORCE,TIME (header              names or 0-based column numbers)"
+        );
+    }
+    let number = |c: &str| {
+        (!c.is_empty() && c.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| c.parse::<usize>().ok())
+            .flatten()
+    };
+    let header = nanopush_io::read_csv_header(path, &CsvSpec::default())?;
+    // (table name, 0-based file column) of position, force, time
+    let (table, picked): (Table, Vec<(String, usize)>) = match &header {
+        Some(names) => {
+            let listed = names
+                .iter()
+                .enumerate()
+                .map(|(k, n)| format!("{k}: `{n}`"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            let picked = columns
+                .iter()
+                .map(|c| match number(c) {
+                    Some(k) if k < names.len() => Ok((names[k].clone(), k)),
+                    Some(k) => Err(anyhow::anyhow!(
+                        "`--columns` entry `{k}`: {} has {} columns ({listed})",
+                        path.display(),
+                        names.len()
+                    )),
+                    None => names
+                        .iter()
+                        .position(|n| n == c)
+                        .map(|k| (c.clone(), k))
+                        .ok_or_else(|| {
+                            anyhow::anyhow!(
+                                "`--columns` entry `{c}`: {} line 1 has no column named `{c}`;                                  the header has {listed} (give a name or a 0-based number)",
+                                path.display()
+                            )
+                        }),
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            let spec = CsvSpec {
+                columns: Some(picked.iter().map(|(n, _)| n.clone()).collect()),
+                has_header: Some(true),
+                ..CsvSpec::default()
+            };
+            (nanopush_io::read_csv(path, &spec)?, picked)
+        }
+        None => {
+            let spec = CsvSpec {
+                has_header: Some(false),
+                ..CsvSpec::default()
+            };
+            let table = nanopush_io::read_csv(path, &spec)?;
+            let width = table.columns.len();
+            let picked = columns
+                .iter()
+                .map(|c| match number(c) {
+                    Some(k) if k < width => Ok((format!("column_{}", k + 1), k)),
+                    Some(k) => Err(anyhow::anyhow!(
+                        "`--columns` entry `{k}`: {} has {width} columns (0 to {})",
+                        path.display(),
+                        width - 1
+                    )),
+                    None => Err(anyhow::anyhow!(
+                        "`--columns` entry `{c}` is a name, but {} has no header (its first row                          is numbers): give 0-based column numbers, e.g. `--columns 0,1`",
+                        path.display()
+                    )),
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            (table, picked)
         }
     };
-    let spec = CsvSpec {
-        columns: Some(names.clone()),
-        ..CsvSpec::default()
-    };
-    let table = nanopush_io::read_csv(path, &spec)?;
-    let time_name = names.get(2).cloned();
-    if let Some(t) = &time_name {
-        nanopush_io::check_monotonic(&table, t).map_err(|e| match e {
-            IoError::NotIncreasing {
-                line: Some(line),
-                value,
-                previous,
-                ..
-            } => anyhow::anyhow!(
-                "{}: line {line}, column {time_column} (`{t}`): time must increase; {value:e} follows {previous:e}",
-                path.display()
-            ),
-            other => other.into(),
-        })?;
+    for (k, (name, file_column)) in picked.iter().enumerate() {
+        if picked[..k].iter().any(|(_, c)| c == file_column) {
+            bail!(
+                "`--columns` = `{given}`: column {file_column} (`{name}`) is named twice;                  position, force and time need their own columns"
+            );
+        }
     }
-    let (sy, sf, st) = if generic { scale } else { (1.0, 1.0, 1.0) };
+    let (sy, sf, st) = scale;
     let scaled = |name: &str, s: f64| column(&table, name).into_iter().map(|v| v * s).collect();
+    let time = picked.get(2);
+    if let Some((name, file_column)) = time {
+        check_time(path, &table, name, file_column + 1)?;
+    }
     Ok(Trace {
-        position: scaled(&names[0], sy),
-        force: scaled(&names[1], sf),
-        interval_s: time_name.map(|t| column(&table, &t)).and_then(|t| {
-            (t.len() >= 2).then(|| st * (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64)
-        }),
-        particle: (!generic)
-            .then(|| {
-                nanopush_io::read_csv(
-                    path,
-                    &CsvSpec {
-                        columns: Some(vec!["particle_y_m".to_owned()]),
-                        ..CsvSpec::default()
-                    },
-                )
-            })
-            .and_then(Result::ok)
-            .map(|t| column(&t, "particle_y_m")),
+        position: scaled(&picked[0].0, sy),
+        force: scaled(&picked[1].0, sf),
+        interval_s: time.and_then(|(name, _)| interval(&column(&table, name), st)),
+        particle: None,
+        lines: table.row_lines.clone().unwrap_or_default(),
+    })
+}
+
+/// The analysis of a trace read from `path`, or the reason it cannot be analysed (with the
+/// file line of the sample at fault).
+fn analyze_trace(path: &Path, trace: &Trace, params: ClassifierParams) -> anyhow::Result<Analysis> {
+    analyze(&trace.position, &trace.force, params).map_err(|e| {
+        let line = e
+            .sample()
+            .and_then(|k| trace.lines.get(k))
+            .map_or(String::new(), |l| format!(" (line {l})"));
+        anyhow::anyhow!("{}{line}: cannot analyse this trace: {e}", path.display())
     })
 }
 
@@ -195,12 +292,15 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
         )?,
         unit("time-unit", &args.time_unit, &[("s", 1.0), ("ms", 1e-3)])?,
     );
-    let trace = read_trace(path, args.columns.as_deref(), scale)?;
+    let trace = match &args.columns {
+        Some(columns) => read_generic_trace(path, columns, scale)?,
+        None => read_sim_trace(path)?,
+    };
     let params = ClassifierParams {
         detector,
         particle_radius: setup.particle.radius,
     };
-    let a = analyze(&trace.position, &trace.force, params);
+    let a = analyze_trace(path, &trace, params)?;
     let predictor = Predictor::new(&setup);
     let ctx = nanopush_physics::pushing::PushContext::new(&setup);
     let sliding = (a.behaviour == Behaviour::Sliding).then_some(a.features.mean_force_n);
@@ -363,35 +463,55 @@ fn figure(trace: &Trace, a: &Analysis, predictor: Option<&Predictor>) -> Figure 
     }
 }
 
-/// Scores the analysis over a dataset: prints the confusion matrix and landmark errors.
+/// Scores the analysis over a dataset: exactly the traces its `dataset.json` lists; prints the
+/// confusion matrix and landmark errors.
 fn evaluate(dir: &Path, detector: DetectorParams, as_json: bool) -> anyhow::Result<ExitCode> {
-    let mut records: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot read {}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    records.sort();
-    if records.is_empty() {
+    let Some(spec) = super::dataset::read_spec(dir)? else {
         bail!(
-            "{}: no trace_*.json records (write them with `nanopush dataset`)",
+            "{}: no {} (write a set with `nanopush dataset --out {}`)",
+            dir.display(),
+            super::dataset::SPEC_FILE,
             dir.display()
         );
+    };
+    if spec.n == 0 {
+        bail!("{}: the set has no traces (n = 0)", dir.display());
     }
     let mut confusion = Confusion::default();
     let mut errors = EventErrors::new(2);
-    for path in &records {
-        let text = std::fs::read_to_string(path)
+    for stem in spec.stems() {
+        let path = dir.join(format!("{stem}.json"));
+        if !path.exists() {
+            bail!(
+                "{}: missing; the set lists traces 0..{} (finish it with `nanopush dataset --out {} --n {} --seed {}{}`)",
+                path.display(),
+                spec.n,
+                dir.display(),
+                spec.n,
+                spec.seed,
+                if spec.rotation { "" } else { " --no-rotation" }
+            );
+        }
+        let text = std::fs::read_to_string(&path)
             .with_context(|| format!("cannot read {}", path.display()))?;
-        let record: super::dataset::Record = serde_json::from_str(&text)
+        let record: nanopush_dataset::Record = serde_json::from_str(&text)
             .with_context(|| format!("{}: not a dataset record", path.display()))?;
+        if record.trace != format!("{stem}.csv") {
+            bail!(
+                "{}: `trace` = `{}`; allowed: `{stem}.csv`",
+                path.display(),
+                record.trace
+            );
+        }
         let truth = Behaviour::from_label(&record.label)
             .with_context(|| format!("{}: unknown label `{}`", path.display(), record.label))?;
-        let trace = read_trace(&dir.join(&record.trace), None, (1.0, 1.0, 1.0))?;
+        let trace_path = dir.join(&record.trace);
+        let trace = read_sim_trace(&trace_path)?;
         let params = ClassifierParams {
             detector,
             particle_radius: record.particle_radius_m,
         };
-        let a = analyze(&trace.position, &trace.force, params);
+        let a = analyze_trace(&trace_path, &trace, params)?;
         confusion.add(truth, a.behaviour);
         errors.add(&record.events, &a.events);
     }
@@ -407,7 +527,7 @@ fn evaluate(dir: &Path, detector: DetectorParams, as_json: bool) -> anyhow::Resu
         .collect();
     if as_json {
         let out = json!({
-            "traces": records.len(),
+            "traces": spec.n,
             "labels": Behaviour::ALL.map(Behaviour::as_str),
             "confusion": confusion.counts,
             "accuracy": accuracy.iter().map(|(n, a, c)| (n.clone(), json!({"accuracy": a, "traces": c}))).collect::<serde_json::Map<_, _>>(),
@@ -421,7 +541,7 @@ fn evaluate(dir: &Path, detector: DetectorParams, as_json: bool) -> anyhow::Resu
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(ExitCode::SUCCESS);
     }
-    println!("{} traces; rows: truth, columns: predicted", records.len());
+    println!("{} traces; rows: truth, columns: predicted", spec.n);
     print!("{:>14}", "");
     for b in Behaviour::ALL {
         print!("{:>13}", b.as_str());

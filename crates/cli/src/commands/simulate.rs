@@ -1,12 +1,11 @@
-//! `nanopush simulate`: one dynamic push, written as a trace (CSV, NPY), a summary (JSON) and
-//! a figure (SVG).
+//! `nanopush simulate`: one dynamic push, written as a trace (CSV, NPY: the schema of
+//! `nanopush_io::trace`), a summary (JSON) and a figure (SVG, PNG).
 
 use crate::scenario_args::ScenarioArgs;
 use anyhow::Context;
 use clap::Args;
-use nanopush_io::Table;
 use nanopush_plot::{Figure, Marker, Panel, Series, Style};
-use nanopush_sim::{EventKind, Mode, SimResult};
+use nanopush_sim::{EventKind, SimResult};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -29,88 +28,12 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The trace as a table with unit-suffixed column names.
-pub fn trace_table(r: &SimResult) -> Table {
-    let col =
-        |f: &dyn Fn(&nanopush_sim::Sample) -> f64| r.samples.iter().map(f).collect::<Vec<f64>>();
-    let mut t = Table::new();
-    t.push_f64("t_s", "s", "time", col(&|s| s.t));
-    for (i, axis) in ["x", "y", "z"].iter().enumerate() {
-        t.push_f64(
-            format!("stage_{axis}_m"),
-            "m",
-            format!("base (undeflected tip-sphere centre) {axis} in stage coordinates"),
-            col(&|s| s.stage[i]),
-        );
-    }
-    for (i, axis) in ["x", "y", "z"].iter().enumerate() {
-        t.push_f64(
-            format!("tip_{axis}_m"),
-            "m",
-            format!("tip-sphere centre {axis}"),
-            col(&|s| s.tip[i]),
-        );
-    }
-    t.push_f64(
-        "particle_x_m",
-        "m",
-        "particle centre x",
-        col(&|s| s.particle[0]),
-    );
-    t.push_f64(
-        "particle_y_m",
-        "m",
-        "particle centre y",
-        col(&|s| s.particle[1]),
-    );
-    t.push_f64(
-        "particle_spin_rad_s",
-        "rad/s",
-        "particle spin about the push-normal axis (forward rolling positive)",
-        col(&|s| s.particle_spin),
-    );
-    t.push_f64(
-        "particle_yaw_rad",
-        "rad",
-        "particle rotation about the vertical axis",
-        col(&|s| s.particle_yaw),
-    );
-    t.push_f64(
-        "force_measured_n",
-        "N",
-        "measured force F_meas (sensor model, noise, drift); positive pushes the tip up",
-        col(&|s| s.force_measured),
-    );
-    t.push_f64(
-        "normal_force_tp_n",
-        "N",
-        "tip-particle normal force F_n (compressive positive)",
-        col(&|s| s.normal_force_tp),
-    );
-    t.push_f64(
-        "friction_ps_n",
-        "N",
-        "substrate friction on the particle along the push",
-        col(&|s| s.friction_ps),
-    );
-    t.push_label(
-        "mode",
-        "motion mode",
-        r.samples.iter().map(|s| s.mode.code()).collect(),
-        Mode::ALL
-            .iter()
-            .map(|m| m.as_str().to_string())
-            .collect::<Vec<String>>(),
-    );
-    t
-}
-
 /// Writes trace.csv, trace.npy (+ .json), summary.json and trace.svg into `dir`.
 pub fn write_outputs(r: &SimResult, dir: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let table = trace_table(r);
-    nanopush_io::write_csv(&table, dir.join("trace.csv"))?;
-    nanopush_io::write_npy(&table, dir.join("trace.npy"))?;
+    let trace = nanopush_dataset::push_trace(r);
+    trace.write_csv(dir.join("trace.csv"))?;
+    trace.write_npy(dir.join("trace.npy"))?;
     let summary = serde_json::json!({
         "units": "SI: m, N, s, rad",
         "summary": r.summary,
