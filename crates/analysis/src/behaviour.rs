@@ -40,8 +40,8 @@
 //! threshold" and 1 "far past it".
 
 use crate::events::{Detection, DetectorParams, Events, OnlineDetector, Phase};
-use serde::Serialize;
 use crate::validate::{TraceError, check_trace};
+use serde::Serialize;
 
 /// Minimum number of stick–slip cycles (MODEL.md §11.2).
 const MIN_CYCLES: u32 = 3;
@@ -627,10 +627,16 @@ mod tests {
         let f: Vec<f64> = (0..100)
             .map(|i| if i < 20 { 0.0 } else { 5e-9 * (i - 19) as f64 })
             .collect();
-        assert_eq!(analyze(&y, &f, params()).unwrap().behaviour, Behaviour::NoMotion);
+        assert_eq!(
+            analyze(&y, &f, params()).unwrap().behaviour,
+            Behaviour::NoMotion
+        );
         // a force that bends down to zero over 100 samples (a tip riding over) is contact lost
         let (y, f) = trace(|j| (38e-9 * (1.0 - j as f64 / 100.0)).max(0.0), 300);
-        assert_eq!(analyze(&y, &f, params()).unwrap().behaviour, Behaviour::ContactLost);
+        assert_eq!(
+            analyze(&y, &f, params()).unwrap().behaviour,
+            Behaviour::ContactLost
+        );
     }
 
     /// E, a trough, one second peak and D within 2R: rotation.

@@ -210,7 +210,10 @@ mod tests {
     #[test]
     fn minimum_is_history_plus_the_longer_window() {
         assert_eq!(min_samples(&params()), 13 + 12);
-        assert_eq!(min_samples(&DetectorParams::new(3e-9, 40).unwrap()), 13 + 40);
+        assert_eq!(
+            min_samples(&DetectorParams::new(3e-9, 40).unwrap()),
+            13 + 40
+        );
         let y = ramp(25);
         check_trace(&y, &[0.0; 25], &params()).unwrap();
         let e = check_trace(&y[..24], &[0.0; 24], &params()).unwrap_err();

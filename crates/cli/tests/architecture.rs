@@ -87,8 +87,43 @@ fn analysis_is_pure() {
 }
 
 #[test]
+fn dataset_generator_is_pure() {
+    // io only for the plain-data PushTrace: the crate writes no files
+    let allowed = [
+        "nanopush-sim",
+        "nanopush-analysis",
+        "nanopush-scenario",
+        "nanopush-physics",
+        "nanopush-io",
+        "rand",
+        "rand_pcg",
+        "serde",
+        "thiserror",
+    ];
+    for d in &dependencies("dataset") {
+        assert!(
+            allowed.contains(&d.as_str()),
+            "nanopush-dataset must stay pure; found `{d}`"
+        );
+    }
+    let src = std::fs::read_to_string(root().join("crates/dataset/src/lib.rs")).expect("lib.rs");
+    for io in [
+        "std::fs",
+        "write_csv",
+        "write_npy",
+        "write_json",
+        "read_csv",
+    ] {
+        assert!(
+            !src.contains(io),
+            "nanopush-dataset must do no file I/O; found `{io}`"
+        );
+    }
+}
+
+#[test]
 fn layers_point_down_only() {
-    const ALL: [&str; 13] = [
+    const ALL: [&str; 14] = [
         "nanopush-physics",
         "nanopush-scenario",
         "nanopush-plot",
@@ -102,6 +137,7 @@ fn layers_point_down_only() {
         "nanopush-controller",
         "nanopush-analysis",
         "nanopush-simafm",
+        "nanopush-dataset",
     ];
     // the nanopush crates each crate may depend on
     for (krate, allowed) in [
@@ -128,6 +164,16 @@ fn layers_point_down_only() {
             ][..],
         ),
         ("analysis", &["nanopush-physics"][..]),
+        (
+            "dataset",
+            &[
+                "nanopush-sim",
+                "nanopush-analysis",
+                "nanopush-scenario",
+                "nanopush-physics",
+                "nanopush-io",
+            ][..],
+        ),
         (
             "simafm",
             &[

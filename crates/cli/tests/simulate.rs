@@ -57,6 +57,22 @@ fn simulate_writes_trace_npy_summary_and_figure() {
     );
     let npy = std::fs::read(dir.join("trace.npy")).unwrap();
     assert_eq!(&npy[..6], b"\x93NUMPY");
+    // the CSV reads back through the schema, and the NPY holds the same numbers in the same
+    // order (row-major float64 after the header; the mode as its code)
+    let trace = nanopush_io::PushTrace::read_csv(dir.join("trace.csv")).unwrap();
+    assert_eq!(trace.len(), rows.len());
+    let table = trace.to_table();
+    let data = &npy[npy.len() - rows.len() * 15 * 8..];
+    for (r, chunk) in data.chunks_exact(15 * 8).enumerate() {
+        for (c, bytes) in chunk.chunks_exact(8).enumerate() {
+            let v = f64::from_le_bytes(bytes.try_into().unwrap());
+            let expected = match &table.columns[c].data {
+                nanopush_io::ColumnData::F64(x) => x[r],
+                nanopush_io::ColumnData::Label { codes, .. } => f64::from(codes[r]),
+            };
+            assert_eq!(v.to_bits(), expected.to_bits(), "row {r} column {c}");
+        }
+    }
     assert!(std::fs::metadata(dir.join("trace.svg")).unwrap().len() > 10_000);
 }
 

@@ -319,8 +319,8 @@ pub fn generate(
     let setup = b
         .build()
         .map_err(|source| DatasetError::Scenario { index, source })?;
-    let result =
-        nanopush_sim::simulate(&setup).map_err(|source| DatasetError::Simulation { index, source })?;
+    let result = nanopush_sim::simulate(&setup)
+        .map_err(|source| DatasetError::Simulation { index, source })?;
     let (label, events) = label(&result);
     let record = Record {
         trace: format!("{}.csv", stem(index)),
@@ -513,7 +513,10 @@ mod tests {
         assert_eq!(e, SpecMismatch::Seed { found: 1, asked: 7 });
         assert!(e.to_string().contains("seed 1, this run asks for 7"), "{e}");
         let e = DatasetSpec::new(1, 4, false).resume(&set).unwrap_err();
-        assert!(e.to_string().contains("rotation on, this run asks for off"), "{e}");
+        assert!(
+            e.to_string().contains("rotation on, this run asks for off"),
+            "{e}"
+        );
         let e = DatasetSpec::new(1, 2, true).resume(&set).unwrap_err();
         assert!(e.to_string().contains("traces 2..3 would stay"), "{e}");
         let old = DatasetSpec {
@@ -536,7 +539,9 @@ mod tests {
             json,
             r#"{"format_version":1,"seed":1,"n":4,"rotation":true}"#
         );
-        assert!(serde_json::from_str::<DatasetSpec>(r#"{"format_version":1,"seed":1,"n":4}"#).is_err());
+        assert!(
+            serde_json::from_str::<DatasetSpec>(r#"{"format_version":1,"seed":1,"n":4}"#).is_err()
+        );
     }
 
     /// A no-motion variation (μ_s′ ≥ 3): the label is no-motion with a contact and no E or D,

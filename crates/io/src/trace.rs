@@ -336,11 +336,18 @@ mod tests {
         );
         assert_eq!(
             (TIME, STAGE_Y, PARTICLE_Y, FORCE_MEASURED, MODE),
-            ("t_s", "stage_y_m", "particle_y_m", "force_measured_n", "mode")
+            (
+                "t_s",
+                "stage_y_m",
+                "particle_y_m",
+                "force_measured_n",
+                "mode"
+            )
         );
         for c in &COLUMNS[..14] {
             assert!(
-                c.name.ends_with(&format!("_{}", c.unit.replace('/', "_").to_lowercase())),
+                c.name
+                    .ends_with(&format!("_{}", c.unit.replace('/', "_").to_lowercase())),
                 "{c}"
             );
         }

@@ -157,13 +157,23 @@ pub fn read_generic_trace(
     let given = columns.join(",");
     if !(2..=3).contains(&columns.len()) {
         bail!(
-            "`--columns` = `{given}`: give 2 or 3 entries, POS,FORCE or POS,FORCE,TIME (header              names or 0-based column numbers)"
+            "`--columns` = `{given}`: give 2 or 3 entries, POS,FORCE or POS,FORCE,TIME (header names or 0-based column numbers)"
         );
     }
     let number = |c: &str| {
         (!c.is_empty() && c.bytes().all(|b| b.is_ascii_digit()))
             .then(|| c.parse::<usize>().ok())
             .flatten()
+    };
+    let once = |picked: &[(String, usize)]| -> anyhow::Result<()> {
+        for (k, (name, file_column)) in picked.iter().enumerate() {
+            if picked[..k].iter().any(|(_, c)| c == file_column) {
+                bail!(
+                    "`--columns` = `{given}`: column {file_column} (`{name}`) is named twice; position, force and time need their own columns"
+                );
+            }
+        }
+        Ok(())
     };
     let header = nanopush_io::read_csv_header(path, &CsvSpec::default())?;
     // (table name, 0-based file column) of position, force, time
@@ -190,12 +200,13 @@ pub fn read_generic_trace(
                         .map(|k| (c.clone(), k))
                         .ok_or_else(|| {
                             anyhow::anyhow!(
-                                "`--columns` entry `{c}`: {} line 1 has no column named `{c}`;                                  the header has {listed} (give a name or a 0-based number)",
+                                "`--columns` entry `{c}`: the header of {} has no column named `{c}`; it has {listed} (give a name or a 0-based number)",
                                 path.display()
                             )
                         }),
                 })
                 .collect::<anyhow::Result<Vec<_>>>()?;
+            once(&picked)?;
             let spec = CsvSpec {
                 columns: Some(picked.iter().map(|(n, _)| n.clone()).collect()),
                 has_header: Some(true),
@@ -220,21 +231,15 @@ pub fn read_generic_trace(
                         width - 1
                     )),
                     None => Err(anyhow::anyhow!(
-                        "`--columns` entry `{c}` is a name, but {} has no header (its first row                          is numbers): give 0-based column numbers, e.g. `--columns 0,1`",
+                        "`--columns` entry `{c}` is a name, but {} has no header (its first row is numbers): give 0-based column numbers, e.g. `--columns 0,1`",
                         path.display()
                     )),
                 })
                 .collect::<anyhow::Result<Vec<_>>>()?;
+            once(&picked)?;
             (table, picked)
         }
     };
-    for (k, (name, file_column)) in picked.iter().enumerate() {
-        if picked[..k].iter().any(|(_, c)| c == file_column) {
-            bail!(
-                "`--columns` = `{given}`: column {file_column} (`{name}`) is named twice;                  position, force and time need their own columns"
-            );
-        }
-    }
     let (sy, sf, st) = scale;
     let scaled = |name: &str, s: f64| column(&table, name).into_iter().map(|v| v * s).collect();
     let time = picked.get(2);

@@ -48,8 +48,8 @@ pub fn read_spec(dir: &Path) -> anyhow::Result<Option<DatasetSpec>> {
     if !path.exists() {
         return Ok(None);
     }
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
     let spec = serde_json::from_str(&text).with_context(|| {
         format!(
             "{}: not a dataset spec (keys format_version, seed, n, rotation)",
@@ -78,7 +78,11 @@ fn claim(dir: &Path, spec: &DatasetSpec) -> anyhow::Result<()> {
         Some(existing) => match spec.resume(&existing) {
             Ok(Resume::Same) => return Ok(()),
             Ok(Resume::Extend { from }) => {
-                println!("extending the set in {} from {from} to {} traces", dir.display(), spec.n);
+                println!(
+                    "extending the set in {} from {from} to {} traces",
+                    dir.display(),
+                    spec.n
+                );
             }
             Err(mismatch) => bail!(
                 "{}: {mismatch}; refusing to mix sets: use a new folder or the folder's \
@@ -86,7 +90,11 @@ fn claim(dir: &Path, spec: &DatasetSpec) -> anyhow::Result<()> {
                 path.display(),
                 existing.seed,
                 existing.n,
-                if existing.rotation { "" } else { " --no-rotation" }
+                if existing.rotation {
+                    ""
+                } else {
+                    " --no-rotation"
+                }
             ),
         },
         None => {
