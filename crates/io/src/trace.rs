@@ -110,21 +110,34 @@ pub const MODE: &str = COLUMNS[14].name;
 /// A push trace as plain data: one `Vec` per column of [`COLUMNS`], all of one length, SI
 /// units (the field names are the column names).
 #[derive(Debug, Clone, PartialEq, Default)]
-#[allow(missing_docs)] // each field is the column of the same name in `COLUMNS`
 pub struct PushTrace {
+    /// Time, s.
     pub t_s: Vec<f64>,
+    /// Base (undeflected tip-sphere centre) x in stage coordinates, m.
     pub stage_x_m: Vec<f64>,
+    /// Base y (along the push), m.
     pub stage_y_m: Vec<f64>,
+    /// Base z, m.
     pub stage_z_m: Vec<f64>,
+    /// Tip-sphere centre x, m.
     pub tip_x_m: Vec<f64>,
+    /// Tip-sphere centre y, m.
     pub tip_y_m: Vec<f64>,
+    /// Tip-sphere centre z, m.
     pub tip_z_m: Vec<f64>,
+    /// Particle centre x, m.
     pub particle_x_m: Vec<f64>,
+    /// Particle centre y, m.
     pub particle_y_m: Vec<f64>,
+    /// Particle spin about the push-normal axis (forward rolling positive), rad/s.
     pub particle_spin_rad_s: Vec<f64>,
+    /// Particle rotation about the vertical axis, rad.
     pub particle_yaw_rad: Vec<f64>,
+    /// Measured force F_meas (sensor model, noise, drift; positive pushes the tip up), N.
     pub force_measured_n: Vec<f64>,
+    /// Tip–particle normal force F_n (compressive positive), N.
     pub normal_force_tp_n: Vec<f64>,
+    /// Substrate friction on the particle along the push, N.
     pub friction_ps_n: Vec<f64>,
     /// Motion mode of each sample: an index into [`MODE_LABELS`].
     pub mode: Vec<u8>,
