@@ -420,4 +420,36 @@ mod tests {
         // 128-byte NPY header, then 2 rows x 15 float64
         assert_eq!(std::fs::metadata(&path).unwrap().len(), 128 + 2 * 15 * 8);
     }
+
+    /// The header as `read_csv` judges it: past comments and a BOM, `None` for a numeric first
+    /// row unless the spec says it is a header.
+    #[test]
+    fn csv_header_is_judged_like_the_reader() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.csv");
+        std::fs::write(&path, "\u{feff}# exported\n\npos;force\n0;1\n").unwrap();
+        let header = crate::read_csv_header(&path, &CsvSpec::default()).unwrap();
+        assert_eq!(header, Some(vec!["pos".to_owned(), "force".to_owned()]));
+        std::fs::write(&path, "0,1\n2,3\n").unwrap();
+        assert_eq!(
+            crate::read_csv_header(&path, &CsvSpec::default()).unwrap(),
+            None
+        );
+        let forced = CsvSpec {
+            has_header: Some(true),
+            ..CsvSpec::default()
+        };
+        assert_eq!(
+            crate::read_csv_header(&path, &forced).unwrap(),
+            Some(vec!["0".to_owned(), "1".to_owned()])
+        );
+        std::fs::write(&path, "# nothing\n").unwrap();
+        let msg = crate::read_csv_header(&path, &CsvSpec::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.ends_with("line 1: empty input: no header and no data rows"),
+            "{msg}"
+        );
+    }
 }
