@@ -144,6 +144,7 @@ fn allowed_external(name: &str) -> Option<&'static [&'static str]> {
             "thiserror",
         ],
         "nanopush-plot" => &["plotters", "dejavu", "colorous", "png", "thiserror"],
+        "nanopush-dataset" => &["rand", "rand_pcg", "serde", "thiserror"],
         "nanopush-sweep" => &[
             "rayon",
             "indicatif",
@@ -224,6 +225,31 @@ fn the_controller_never_sees_the_simulator() {
         if m.name == "nanopush-controller" || m.name == "nanopush-instrument" {
             assert!(!m.ours.contains("sim"), "{} depends on sim", m.name);
             assert!(!m.ours.contains("simafm"), "{} depends on simafm", m.name);
+        }
+    }
+}
+
+/// The crates the layer table calls pure: no file, clock, terminal or network I/O.
+const PURE: &[&str] = &[
+    "physics", "control", "image", "analysis", "sim", "imaging", "simafm", "dataset",
+    "controller",
+];
+
+#[test]
+fn pure_crates_do_no_io_in_their_source() {
+    for krate in PURE {
+        let mut files = Vec::new();
+        rust_files(&root().join("crates").join(krate).join("src"), &mut files);
+        assert!(!files.is_empty(), "crates/{krate}/src has no sources");
+        for file in files {
+            let text = std::fs::read_to_string(&file).expect("source");
+            for io in ["std::fs", "std::net", "std::process", "SystemTime", "Instant::now"] {
+                let used = text
+                    .lines()
+                    .filter(|l| !l.trim_start().starts_with("//"))
+                    .any(|l| l.contains(io));
+                assert!(!used, "{} uses `{io}`: nanopush-{krate} must stay pure", file.display());
+            }
         }
     }
 }
