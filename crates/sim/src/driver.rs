@@ -32,6 +32,20 @@ pub enum SimError {
         /// What is allowed.
         allowed: &'static str,
     },
+    /// A push that would take more work than one push can: more servo ticks than
+    /// [`MAX_SERVO_TICKS`], or a contact session past its event or solve budget
+    /// ([`crate::session::MAX_EVENTS`], [`crate::session::MAX_SOLVES`]).
+    #[error("push needs more than {limit} {what} (reached {value}); allowed: {hint}")]
+    WorkLimit {
+        /// What ran over: servo ticks, events or equilibrium solves.
+        what: &'static str,
+        /// How many there were (or would be).
+        value: u64,
+        /// The limit.
+        limit: u64,
+        /// Which scenario keys set the work.
+        hint: &'static str,
+    },
     /// The start point lies outside the stage range.
     #[error("stage position {value:e} m is outside the stage range [{min:e}, {max:e}] m")]
     OutOfRange {
@@ -43,6 +57,10 @@ pub enum SimError {
         max: f64,
     },
 }
+
+/// Most servo ticks one push may take: 10⁸ ticks are ~3 h of push at the default 0.1 ms
+/// servo period (the default push takes 11 500).
+pub const MAX_SERVO_TICKS: u64 = 100_000_000;
 
 /// Steady measured force (seed 19 closed form, the scenario's tip rule) with the base at
 /// height `z_b`, N; `None` without steady sliding.
@@ -163,7 +181,20 @@ pub fn simulate(setup: &Setup) -> Result<SimResult, SimError> {
     let settle = (5.0 * setup.push.control_interval).max(0.05);
     let t_end = ramp_time + settle;
     let t_sv = axis.servo_period();
-    let n_ticks = (t_end / t_sv).ceil() as u64;
+    let ticks = (t_end / t_sv).ceil();
+    if !(ticks <= MAX_SERVO_TICKS as f64) {
+        return Err(SimError::WorkLimit {
+            what: "servo ticks",
+            value: if ticks.is_finite() {
+                ticks as u64
+            } else {
+                u64::MAX
+            },
+            limit: MAX_SERVO_TICKS,
+            hint: "a shorter push ((simulation.clearance + simulation.distance) / push.speed) or a longer stage.servo_period",
+        });
+    }
+    let n_ticks = ticks as u64;
     let output_every = ((sim.output_interval / t_sv).round() as u64).max(1);
     let control_every = ((setup.push.control_interval / t_sv).round() as u64).max(1);
     let session = ContactSession::new(
@@ -244,6 +275,24 @@ pub fn simulate(setup: &Setup) -> Result<SimResult, SimError> {
         }
         if output_due {
             run.record(t, b);
+        }
+        if run.session.exhausted() {
+            let st = run.session.stats();
+            return Err(if st.equilibrium_solves > crate::session::MAX_SOLVES {
+                SimError::WorkLimit {
+                    what: "equilibrium solves",
+                    value: st.equilibrium_solves,
+                    limit: crate::session::MAX_SOLVES,
+                    hint: "a larger simulation.max_step or a shorter simulation.distance",
+                }
+            } else {
+                SimError::WorkLimit {
+                    what: "located events",
+                    value: run.events.len() as u64,
+                    limit: crate::session::MAX_EVENTS as u64,
+                    hint: "a coarser simulation.tolerance or a shorter simulation.distance",
+                }
+            });
         }
         if run.session.lifted() {
             // the particle left the substrate: record the final sample and stop

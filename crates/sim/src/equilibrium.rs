@@ -482,9 +482,15 @@ macro_rules! newton_solve {
                 }
             }
             let step = step * scale;
+            // converged: every correction is below the tolerance or at the rounding of its
+            // unknown (a few ulps: positions of ~10⁴ nm have ulps of ~10⁻¹² nm, so a tighter
+            // tolerance alone could never be met)
+            let settled = (0..$n).all(|j| {
+                step[j].abs() < $cfg.tolerance_nm
+                    || step[j].abs() <= 4.0 * f64::EPSILON * x[j].abs()
+            });
             x += step;
-            let norm = step.amax();
-            if norm < $cfg.tolerance_nm && scale == 1.0 {
+            if settled && scale == 1.0 {
                 $stats.residual_evaluations += 1;
                 out = $res(&x).and_then(|(r, s)| (r.amax() < 1e-6).then_some((x, s)));
                 break;

@@ -44,7 +44,25 @@ enum Phase {
     },
     /// The particle was lifted off the substrate: the run stops.
     Lifted,
+    /// The push used up its work budget ([`MAX_EVENTS`], [`MAX_SOLVES`]): the session stops
+    /// instead of looping on.
+    Exhausted,
 }
+
+/// Most located events one session may record before it stops ([`ContactSession::exhausted`]).
+/// The default 1 µm push records ~200; a push long enough to need more than this is not a
+/// single push.
+pub const MAX_EVENTS: usize = 100_000;
+
+/// Most equilibrium solves one session may do before it stops ([`ContactSession::exhausted`]).
+/// The default push does ~5 000; validation bounds the travel per `simulation.max_step` to
+/// 10⁷ steps, so only a solver caught in a loop reaches this.
+pub const MAX_SOLVES: u64 = 200_000_000;
+
+/// Floor of the event location tolerance in units of the base position's rounding: the
+/// bisection stops at 64·ε·|b| m (ε the f64 machine epsilon), a few ulps of the position, where
+/// a smaller bracket would only resolve rounding of the guards.
+const EVENT_ULPS: f64 = 64.0;
 
 /// One tip–particle–substrate interaction driven along a base path (see the module docs).
 /// Lab frame (x, y, z), SI units; z = 0 is the substrate surface.
@@ -81,7 +99,8 @@ pub struct ContactSession {
     contact_time: Option<f64>,
     /// Time of the last located switch, s.
     switch_time: f64,
-    /// Event location tolerance in base travel, m.
+    /// Event location tolerance in base travel, m: 10⁻⁴·`simulation.tolerance`, floored at
+    /// [`EVENT_ULPS`] ulps of the base position (see [`ContactSession::event_tolerance_at`]).
     event_tolerance: f64,
     /// `simulation.tolerance` (relative), for the dynamic phase.
     tolerance: f64,
@@ -93,6 +112,8 @@ pub struct ContactSession {
     yaw: f64,
     /// The inverse Jacobian kept between the planar quasi-static solves.
     kept: Option<KeptJacobian>,
+    /// Events already handed out by [`ContactSession::take_events`].
+    events_taken: usize,
 }
 
 /// The contact forces of the current state, for traces. SI units.
@@ -198,6 +219,7 @@ impl ContactSession {
             frame_compliance: Matrix3::zeros(),
             yaw: 0.0,
             kept: None,
+            events_taken: 0,
         };
         session.set_frame(dir, p);
         Ok(session)
@@ -363,7 +385,7 @@ impl ContactSession {
     pub fn mode(&self) -> Mode {
         match self.phase {
             Phase::Free { after_loss: false } => Mode::Free,
-            Phase::Free { after_loss: true } | Phase::Lifted => Mode::Lost,
+            Phase::Free { after_loss: true } | Phase::Lifted | Phase::Exhausted => Mode::Lost,
             Phase::Contact { disc, .. } => match disc.particle {
                 ParticleMode::Stick { .. } => Mode::Stick,
                 ParticleMode::Slide { .. } => Mode::Sliding,
@@ -402,6 +424,21 @@ impl ContactSession {
         matches!(self.phase, Phase::Lifted)
     }
 
+    /// Whether the session used up its work budget (more than [`MAX_EVENTS`] events or
+    /// [`MAX_SOLVES`] equilibrium solves): it then ignores further base motion, and
+    /// [`crate::simulate`] reports [`crate::SimError::WorkLimit`].
+    pub fn exhausted(&self) -> bool {
+        matches!(self.phase, Phase::Exhausted)
+    }
+
+    /// The event location tolerance at the base `b` (push plane, m): 10⁻⁴·`simulation.tolerance`
+    /// m, but not below [`EVENT_ULPS`] ulps of |b| (a bracket below the rounding of the base
+    /// position cannot be split).
+    fn event_tolerance_at(&self, b: f64) -> f64 {
+        self.event_tolerance
+            .max(EVENT_ULPS * f64::EPSILON * b.abs())
+    }
+
     /// Whether the tip has touched the particle at least once, and when (s).
     pub fn first_contact_time(&self) -> Option<f64> {
         self.contact_time
@@ -414,6 +451,7 @@ impl ContactSession {
 
     /// The events located since the last call, in time order.
     pub fn take_events(&mut self) -> Vec<Event> {
+        self.events_taken += self.events.len();
         std::mem::take(&mut self.events)
     }
 
@@ -532,8 +570,12 @@ impl ContactSession {
         let mut b1 = self.to_plane(lab1.into()).0;
         let mut t0 = self.t_last;
         for _ in 0..64 {
+            if self.events.len() + self.events_taken > MAX_EVENTS || self.stats.solves > MAX_SOLVES
+            {
+                self.phase = Phase::Exhausted;
+            }
             match self.phase {
-                Phase::Lifted => break,
+                Phase::Lifted | Phase::Exhausted => break,
                 Phase::Free { .. } => {
                     let p = Vector3::from(self.particle());
                     let gap = |b: Vector3<f64>| (b - p).norm() - self.plant.contact_distance();
@@ -541,7 +583,8 @@ impl ContactSession {
                         break;
                     }
                     // locate the touch on the path: gap is monotone along an approach
-                    let tol = self.event_tolerance / (lab1 - lab0).norm().max(1e-30);
+                    let tol =
+                        self.event_tolerance_at(lab1.norm()) / (lab1 - lab0).norm().max(1e-30);
                     let sigma = bisect(|s| gap(lab0 + (lab1 - lab0) * s) <= 0.0, tol.max(1e-15));
                     let bt_lab = lab0 + (lab1 - lab0) * sigma;
                     let tt = t0 + (t1 - t0) * sigma;
@@ -706,11 +749,7 @@ impl ContactSession {
                                 }
                                 _ => false,
                             };
-                            let hit = g.tip_cone > 0.0
-                                || g.shear > 0.0
-                                || g.lost > 0.0
-                                || g.lifted > 0.0
-                                || deriv;
+                            let hit = g.any() || deriv;
                             if !hit {
                                 warm = s;
                             }
@@ -718,7 +757,8 @@ impl ContactSession {
                         }
                     }
                 };
-                let (sigma, last_ok, probe) = locate(self, s0, db, test);
+                let (sigma, last_ok, probe) =
+                    locate(self, s0, (db, b0.norm().max(b1.norm())), test);
                 let b_sw = path(sigma);
                 let t_sw = t0 + (t1 - t0) * sigma;
                 self.apply_switch(
@@ -1059,7 +1099,7 @@ impl ContactSession {
                 }
             }
         };
-        let (lo, last_ok, probe) = locate(self, s0, db, test);
+        let (lo, last_ok, probe) = locate(self, s0, (db, b0.norm().max(b1.norm())), test);
         let b = path(lo);
         let t = t0 + (t1 - t0) * lo;
         self.apply_spatial_switch(disc, &s0, last_ok, probe, b, t);
@@ -1169,20 +1209,20 @@ impl ContactSession {
     }
 }
 
-/// Locates the earliest switch on a base path σ ∈ [0, 1] of length `db` (m) by bisection to
-/// the session's event tolerance: `test(run, σ)` solves at σ and returns whether a guard fired
+/// Locates the earliest switch on a base path σ ∈ [0, 1] of length `db` (m) with positions
+/// of magnitude up to `scale` (m) by bisection to the session's event tolerance there: `test(run, σ)` solves at σ and returns whether a guard fired
 /// there (or no equilibrium exists) and the solved state. Returns σ_lo (the last point without
 /// a switch), the state there (`s0` if none was found beyond σ = 0) and the probe state at
 /// σ_hi, just past the switch.
 fn locate<S: Copy>(
     run: &mut ContactSession,
     s0: S,
-    db: f64,
+    (db, scale): (f64, f64),
     mut test: impl FnMut(&mut ContactSession, f64) -> (bool, Option<S>),
 ) -> (f64, S, Option<S>) {
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
     let mut last_ok = s0;
-    let tol = (run.event_tolerance / db.max(1e-30)).max(1e-15);
+    let tol = (run.event_tolerance_at(scale) / db.max(1e-30)).max(1e-15);
     while hi - lo > tol {
         let mid = 0.5 * (lo + hi);
         match test(run, mid) {
