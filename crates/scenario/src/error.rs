@@ -94,6 +94,29 @@ pub enum ScenarioError {
         /// The value given.
         value: String,
     },
+    /// A derived quantity of in-range inputs that is not finite.
+    #[error(
+        "scenario: {quantity} = {value} is not finite; it is computed from {inputs} \
+         (change one of them)"
+    )]
+    NotFiniteDerived {
+        /// The quantity, with its unit.
+        quantity: String,
+        /// Its value (NaN or ±inf).
+        value: String,
+        /// The keys it is computed from, with their values.
+        inputs: String,
+    },
+    /// A scenario text longer than [`crate::MAX_SCENARIO_BYTES`].
+    #[error("{origin}: {bytes} bytes; allowed: at most {limit} bytes (1 MiB) per scenario file")]
+    TooLarge {
+        /// Where the text came from (a file path).
+        origin: String,
+        /// Its length, bytes.
+        bytes: usize,
+        /// The limit, bytes.
+        limit: usize,
+    },
     /// Any other deserialization failure.
     #[error("scenario key `{key}`: {message}")]
     Other {
@@ -104,7 +127,108 @@ pub enum ScenarioError {
     },
 }
 
+/// Longest quoted text (value, key or message) in an error, characters; longer ones are
+/// cut and end in "…".
+pub const MAX_QUOTED_CHARS: usize = 80;
+
+/// `text` cut to [`MAX_QUOTED_CHARS`] characters plus "…" when longer.
+pub(crate) fn clip(text: &str) -> String {
+    match text.char_indices().nth(MAX_QUOTED_CHARS) {
+        Some((end, _)) => format!("{}…", &text[..end]),
+        None => text.to_string(),
+    }
+}
+
 impl ScenarioError {
+    /// The error with every quoted value, key and message cut to [`MAX_QUOTED_CHARS`]
+    /// characters (the allowed ranges are ours and stay whole).
+    pub(crate) fn clipped(self) -> Self {
+        use ScenarioError::*;
+        let c = |s: String| clip(&s);
+        match self {
+            Syntax {
+                origin,
+                line,
+                column,
+                message,
+            } => Syntax {
+                origin: c(origin),
+                line,
+                column,
+                message: c(message),
+            },
+            BadAssignment { text } => BadAssignment { text: c(text) },
+            UnknownKey { key, allowed } => UnknownKey {
+                key: c(key),
+                allowed,
+            },
+            UnknownChoice {
+                key,
+                value,
+                allowed,
+            } => UnknownChoice {
+                key: c(key),
+                value: c(value),
+                allowed,
+            },
+            WrongType {
+                key,
+                value,
+                found,
+                expected,
+            } => WrongType {
+                key: c(key),
+                value: c(value),
+                found: c(found),
+                expected,
+            },
+            OutOfRange {
+                key,
+                value,
+                allowed,
+            } => OutOfRange {
+                key: c(key),
+                value: c(value),
+                allowed,
+            },
+            NotFinite { key, value } => NotFinite {
+                key: c(key),
+                value: c(value),
+            },
+            NotATable { key, value } => NotATable {
+                key: c(key),
+                value: c(value),
+            },
+            IsATable { key } => IsATable { key: c(key) },
+            IsATableValue { key, value } => IsATableValue {
+                key: c(key),
+                value: c(value),
+            },
+            NotFiniteDerived {
+                quantity,
+                value,
+                inputs,
+            } => NotFiniteDerived {
+                quantity,
+                value,
+                inputs,
+            },
+            TooLarge {
+                origin,
+                bytes,
+                limit,
+            } => TooLarge {
+                origin: c(origin),
+                bytes,
+                limit,
+            },
+            Other { key, message } => Other {
+                key: c(key),
+                message: c(message),
+            },
+        }
+    }
+
     pub(crate) fn syntax(origin: &str, text: &str, err: &toml::de::Error) -> Self {
         let (line, column) = match err.span() {
             Some(span) => line_column(text, span.start),
@@ -212,7 +336,8 @@ pub(crate) fn lookup(table: &toml::Table, path: &str) -> Option<String> {
     Some(value.to_string())
 }
 
-/// Rejects NaN and infinite floats anywhere in the table (TOML allows `nan` and `inf`).
+/// Rejects NaN and infinite floats anywhere in the table, arrays included (TOML allows `nan`
+/// and `inf`).
 pub(crate) fn check_finite(table: &toml::Table, prefix: &str) -> Result<(), ScenarioError> {
     for (k, v) in table {
         let key = if prefix.is_empty() {
@@ -228,6 +353,21 @@ pub(crate) fn check_finite(table: &toml::Table, prefix: &str) -> Result<(), Scen
                 });
             }
             toml::Value::Table(t) => check_finite(t, &key)?,
+            toml::Value::Array(items) => {
+                for (i, item) in items.iter().enumerate() {
+                    let item_key = format!("{key}[{i}]");
+                    match item {
+                        toml::Value::Float(f) if !f.is_finite() => {
+                            return Err(ScenarioError::NotFinite {
+                                key: item_key,
+                                value: item.to_string(),
+                            });
+                        }
+                        toml::Value::Table(t) => check_finite(t, &item_key)?,
+                        _ => {}
+                    }
+                }
+            }
             _ => {}
         }
     }

@@ -16,12 +16,17 @@
 //! Parsing and validation are pure (strings in, values out): reading files is the caller's job.
 
 mod error;
+mod schema;
 mod validate;
 
 pub use nanopush_physics::params::Setup;
 
-pub use error::ScenarioError;
-pub use validate::validate;
+pub use error::{MAX_QUOTED_CHARS, ScenarioError};
+pub use validate::{RANGES, Range, range_of, validate};
+
+/// Largest scenario text [`ScenarioBuilder::merge_toml`] accepts, bytes (1 MiB; the default
+/// scenario is ~10 kB, and a TOML table costs ~30× its text in memory).
+pub const MAX_SCENARIO_BYTES: usize = 1 << 20;
 
 /// The embedded default scenario (`scenarios/default.toml`): the seed's set-up as fixed by
 /// MODEL.md §12.
@@ -68,7 +73,19 @@ impl ScenarioBuilder {
 
     /// Merges a TOML document over the current values, key by key. `origin` names the source
     /// (a file path) in error messages.
-    pub fn merge_toml(mut self, text: &str, origin: &str) -> Result<Self, ScenarioError> {
+    pub fn merge_toml(self, text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        self.merge_toml_inner(text, origin)
+            .map_err(ScenarioError::clipped)
+    }
+
+    fn merge_toml_inner(mut self, text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        if text.len() > MAX_SCENARIO_BYTES {
+            return Err(ScenarioError::TooLarge {
+                origin: origin.to_string(),
+                bytes: text.len(),
+                limit: MAX_SCENARIO_BYTES,
+            });
+        }
         let overlay = text
             .parse::<toml::Table>()
             .map_err(|e| ScenarioError::syntax(origin, text, &e))?;
@@ -78,7 +95,11 @@ impl ScenarioBuilder {
 
     /// Applies one `KEY=VALUE` override, e.g. `particle.radius=484e-9` or `model.contact=dmt`.
     /// The value is read as a TOML value; if that fails it is taken as a string.
-    pub fn set(mut self, assignment: &str) -> Result<Self, ScenarioError> {
+    pub fn set(self, assignment: &str) -> Result<Self, ScenarioError> {
+        self.set_inner(assignment).map_err(ScenarioError::clipped)
+    }
+
+    fn set_inner(mut self, assignment: &str) -> Result<Self, ScenarioError> {
         let Some((key, value)) = assignment.split_once('=') else {
             return Err(ScenarioError::BadAssignment {
                 text: assignment.to_string(),
@@ -91,7 +112,7 @@ impl ScenarioBuilder {
                 text: assignment.to_string(),
             });
         }
-        let value = parse_value(value_text);
+        let value = parse_value(key, value_text)?;
         let parts: Vec<&str> = key.split('.').map(str::trim).collect();
         let (last, sections) = parts
             .split_last()
@@ -129,6 +150,10 @@ impl ScenarioBuilder {
 
     /// Deserializes and validates the merged scenario.
     pub fn build(self) -> Result<Scenario, ScenarioError> {
+        self.build_inner().map_err(ScenarioError::clipped)
+    }
+
+    fn build_inner(self) -> Result<Scenario, ScenarioError> {
         error::check_finite(&self.table, "")?;
         let value = toml::Value::Table(self.table.clone());
         let scenario: Scenario = serde_path_to_error::deserialize(value)
@@ -138,19 +163,75 @@ impl ScenarioBuilder {
     }
 }
 
-/// The JSON Schema (draft 2020-12) of a scenario file, with units in every description.
+/// The JSON Schema (draft 2020-12) of a scenario file, with units in every description and
+/// the allowed range of every numeric key ([`RANGES`]) appended to its description as
+/// "Allowed: ..." and given as `minimum`/`maximum` (or their exclusive forms).
 pub fn schema() -> serde_json::Value {
     let schema = schemars::schema_for!(Scenario);
-    serde_json::to_value(&schema).unwrap_or(serde_json::Value::Null)
+    let mut value = serde_json::to_value(&schema).unwrap_or(serde_json::Value::Null);
+    schema::annotate_ranges(&mut value);
+    value
 }
 
-fn parse_value(text: &str) -> toml::Value {
+/// Every numeric key of the scenario, found by walking [`schema`] (not a hand list).
+pub fn numeric_keys() -> Vec<NumericKey> {
+    schema::numeric_keys(&schema())
+}
+
+/// A numeric key of the scenario schema.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NumericKey {
+    /// Dotted key as in [`RANGES`]: `sample.field_size` for a pair, `sample.particles.x` for
+    /// a field of every list item.
+    pub key: String,
+    /// Where the value sits.
+    pub shape: Shape,
+    /// Whether the value is an integer (else any number).
+    pub integer: bool,
+}
+
+/// Where a numeric key's value sits in the scenario file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// One value: `section.key = v`.
+    Scalar,
+    /// A pair: `section.key = [x, y]`; errors name `section.key.x` or `.y`.
+    Pair,
+    /// A field of each table of an array of tables (`[[sample.particles]]`); errors name
+    /// `sample.particles[i].field`.
+    ListItem,
+}
+
+/// A `--set` value as TOML, or as a string when it is not TOML. An integer literal outside
+/// TOML's 64-bit signed range is an error that says so (the parser would take it for a
+/// string).
+fn parse_value(key: &str, text: &str) -> Result<toml::Value, ScenarioError> {
     let doc = format!("v = {text}");
     match doc.parse::<toml::Table>() {
-        Ok(mut t) => t
+        Ok(mut t) => Ok(t
             .remove("v")
-            .unwrap_or(toml::Value::String(text.to_string())),
-        Err(_) => toml::Value::String(text.to_string()),
+            .unwrap_or(toml::Value::String(text.to_string()))),
+        Err(_) => {
+            let digits = text
+                .strip_prefix(['+', '-'])
+                .unwrap_or(text)
+                .replace('_', "");
+            if !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()) {
+                let beyond_u64 = !text.starts_with('-') && digits.parse::<u64>().is_err();
+                let why = if beyond_u64 {
+                    "it exceeds u64 (at most 18446744073709551615); TOML integers are 64-bit \
+                     signed, at most 9223372036854775807"
+                } else {
+                    "TOML integers are 64-bit signed: [-9223372036854775808, 9223372036854775807]"
+                };
+                return Err(ScenarioError::OutOfRange {
+                    key: key.to_string(),
+                    value: text.to_string(),
+                    allowed: format!("an integer literal TOML can hold; {why}"),
+                });
+            }
+            Ok(toml::Value::String(text.to_string()))
+        }
     }
 }
 
