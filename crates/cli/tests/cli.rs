@@ -157,3 +157,82 @@ fn forces_plot_writes_svg_and_png() {
         assert!(std::fs::metadata(&path).unwrap().len() > 1000);
     }
 }
+
+/// Every number in a JSON document, with its path.
+fn numbers(v: &Value, path: &str, out: &mut Vec<(String, Option<f64>)>) {
+    match v {
+        Value::Number(n) => out.push((path.to_string(), n.as_f64())),
+        Value::Array(items) => {
+            for (i, item) in items.iter().enumerate() {
+                numbers(item, &format!("{path}[{i}]"), out);
+            }
+        }
+        Value::Object(map) => {
+            for (k, item) in map {
+                numbers(item, &format!("{path}.{k}"), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// A bounded end-to-end sample of scenario keys through `check` and `simulate`, each under a
+/// 120 s `timeout`: either exit 0 with a finite summary, or exit 2 with one line naming the key
+/// (never a hang, a panic or an error without the key).
+#[test]
+fn scenario_keys_end_to_end_exit_clean_or_name_the_key() {
+    let dir = std::env::temp_dir().join(format!("nanopush-keys-{}", std::process::id()));
+    let bin = env!("CARGO_BIN_EXE_nanopush");
+    for (set, ok) in [
+        ("simulation.tolerance=1e-12", true),
+        ("tip.radius=50e-9", true),
+        ("simulation.output_interval=2e-4", true),
+        ("stage.servo_period=1e-12", false),
+        ("particle.radius=1e308", false),
+        ("particle.radius=1e-320", false),
+        ("simulation.output_interval=1.5e-4", false),
+        ("imaging.oversampling=100000", false),
+        ("simulation.seed=99999999999999999999", false),
+        ("tip.radius=1e-3", false),
+    ] {
+        let key = set.split('=').next().unwrap();
+        for command in ["check", "simulate"] {
+            let out_dir = dir.join(format!("{command}-{key}"));
+            let mut args = vec!["120", bin, command, "--set", set];
+            let out_arg = out_dir.to_string_lossy().to_string();
+            if command == "simulate" {
+                args.extend(["--out", &out_arg]);
+            }
+            let out = std::process::Command::new("timeout")
+                .args(&args)
+                .output()
+                .expect("timeout runs nanopush");
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_ne!(out.status.code(), Some(124), "{command} {set}: timed out");
+            assert!(!err.contains("panicked"), "{command} {set}: {err}");
+            if ok {
+                // check exits 1 when a design check fails; both verdicts are a clean run
+                assert!(
+                    matches!(out.status.code(), Some(0 | 1)),
+                    "{command} {set}: {err}"
+                );
+                if command == "simulate" {
+                    let text = std::fs::read_to_string(out_dir.join("summary.json")).unwrap();
+                    let summary: Value = serde_json::from_str(&text).unwrap();
+                    let mut all = Vec::new();
+                    numbers(&summary, "", &mut all);
+                    assert!(!all.is_empty());
+                    for (path, v) in all {
+                        assert!(v.is_some_and(f64::is_finite), "{set}: {path} = {v:?}");
+                    }
+                    assert!(text.contains("completed"), "{set}: {text}");
+                }
+            } else {
+                assert_eq!(out.status.code(), Some(2), "{command} {set}: {err}");
+                assert!(err.contains(key), "{command} {set}: {err}");
+                assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -470,7 +470,7 @@ fn value_strategy() -> impl Strategy<Value = (u8, f64)> {
 fn value_text(range: Option<&Range>, integer: bool, (kind, u): (u8, f64)) -> String {
     let (lo, hi) = range.map_or((0.0, 1e6), |r| (r.lo, r.hi));
     let v = match kind {
-        0 | 1 | 2 => {
+        0..=2 => {
             if lo > 0.0 && hi / lo > 1e3 {
                 lo * (hi / lo).powf(u)
             } else {

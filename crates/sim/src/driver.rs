@@ -182,7 +182,7 @@ pub fn simulate(setup: &Setup) -> Result<SimResult, SimError> {
     let t_end = ramp_time + settle;
     let t_sv = axis.servo_period();
     let ticks = (t_end / t_sv).ceil();
-    if !(ticks <= MAX_SERVO_TICKS as f64) {
+    if ticks.is_nan() || ticks > MAX_SERVO_TICKS as f64 {
         return Err(SimError::WorkLimit {
             what: "servo ticks",
             value: if ticks.is_finite() {
