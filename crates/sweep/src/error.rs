@@ -72,9 +72,18 @@ pub enum ParseError {
         /// The repeated key.
         key: String,
     },
-    /// The grid has more points than fit in memory indices.
-    #[error("the grid has more than {max} points; allowed: fewer points", max = usize::MAX)]
-    TooLarge,
+    /// The grid has more points than one run may hold
+    /// ([`MAX_WORK_ITEMS`](crate::runner::MAX_WORK_ITEMS)).
+    #[error(
+        "the grid has {points} points (the product of the ranges' lengths); allowed: at most \
+         {max} per sweep ({why}): use fewer values, or split the study into several sweeps",
+        max = crate::runner::MAX_WORK_ITEMS,
+        why = crate::runner::LIMIT_REASON
+    )]
+    TooLarge {
+        /// The product of the ranges' lengths (saturating at `u128::MAX`).
+        points: u128,
+    },
     /// A shard argument that is not `I/N` with `0 <= I < N`.
     #[error(
         "shard `{arg}`: {problem}; allowed: I/N with 0 <= I < N (0-based, as $SLURM_ARRAY_TASK_ID)"
@@ -149,6 +158,33 @@ pub enum SweepError {
         first: PathBuf,
         /// The file holding the second row.
         second: PathBuf,
+    },
+    /// Another writer holds the output folder's lock.
+    #[error(
+        "`{dir}` is in use by {}: one writer per output folder; wait for it to finish, use \
+         another folder, or delete `{lock}` if that process is gone",
+        pid.map_or("another writer that is starting".to_string(), |p| format!("process {p}"))
+    )]
+    Locked {
+        /// The output folder.
+        dir: PathBuf,
+        /// The pid recorded in the lock file (None while its owner is still writing it).
+        pid: Option<u32>,
+        /// The lock file.
+        lock: PathBuf,
+    },
+    /// A work list longer than one run may hold.
+    #[error(
+        "{count} {what} requested; allowed: at most {limit} per run ({why}): split the work \
+         into several runs",
+        limit = crate::runner::MAX_WORK_ITEMS,
+        why = crate::runner::LIMIT_REASON
+    )]
+    TooMany {
+        /// What is counted, e.g. `work items`.
+        what: &'static str,
+        /// The requested count.
+        count: u64,
     },
     /// `merge` was called without directories.
     #[error("merge: no sweep directories given")]

@@ -181,7 +181,8 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// A grid, refusing duplicate keys, empty ranges and grids whose size overflows `usize`.
+    /// A grid, refusing duplicate keys, empty ranges and grids of more than
+    /// [`MAX_WORK_ITEMS`](crate::runner::MAX_WORK_ITEMS) points.
     pub fn new(params: Vec<ParamRange>) -> Result<Self, ParseError> {
         let grid = Grid { params };
         grid.validate()?;
@@ -207,11 +208,14 @@ impl Grid {
                 });
             }
         }
-        self.params
+        let points = self
+            .params
             .iter()
-            .try_fold(1usize, |acc, p| acc.checked_mul(p.len()))
-            .map(|_| ())
-            .ok_or(ParseError::TooLarge)
+            .fold(1u128, |acc, p| acc.saturating_mul(p.len() as u128));
+        if points > u128::from(crate::runner::MAX_WORK_ITEMS) {
+            return Err(ParseError::TooLarge { points });
+        }
+        Ok(())
     }
 
     /// Number of points (1 for a grid without parameters: the base scenario alone).
@@ -379,6 +383,23 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(dup.contains("`a` is swept twice"), "{dup}");
+    }
+
+    #[test]
+    fn a_grid_above_the_work_limit_is_refused_naming_its_size_and_the_limit() {
+        let huge: ParamRange = "k=0:1:4000000000".parse().unwrap();
+        let m = Grid::new(vec![huge]).unwrap_err().to_string();
+        assert!(m.contains("4000000000 points"), "{m}");
+        assert!(m.contains("at most 10000000 per sweep"), "{m}");
+        // the product is checked, not each range: 4000 × 4000 = 1.6e7
+        let m = Grid::new(vec![
+            "a=0:1:4000".parse().unwrap(),
+            "b=0:1:4000".parse().unwrap(),
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(m.contains("16000000 points"), "{m}");
+        assert!(Grid::new(vec!["a=0:1:10000000".parse().unwrap()]).is_ok());
     }
 
     #[test]

@@ -5,6 +5,11 @@
 //! [`run_sweep`] with resumable, incrementally flushed output, joined again by [`merge`], read
 //! back by [`read_results`] and plotted by [`figures`].
 //!
+//! Sweeps run on [`runner`], the one resumable, interruptible parallel runner of nanopush
+//! (also behind the Monte Carlo of `nanopush push --trials`): streamed work items, rows
+//! appended and flushed as they finish, resume, a locked output folder ([`DirLock`]) and the
+//! process's one Ctrl-C handler.
+//!
 //! This is an edge crate: it reads and writes files, draws a progress bar on stderr and installs
 //! a Ctrl-C handler. It knows nothing of the physics: the caller passes a closure that maps a
 //! [`GridPoint`] to output values and a fingerprint of the base scenario.
@@ -15,6 +20,7 @@
 //! them as plain numbers.
 //!
 //! ## Output directory
+//! - `nanopush.lock`: present while a run writes into the directory (its pid).
 //! - `sweep.json`: the [`SweepSpec`] (format `nanopush-sweep/1`: params, shard, outputs,
 //!   fingerprint).
 //! - `results.csv`: header `index,<param keys>,<outputs>,status`; one row per point, `status`
@@ -52,13 +58,16 @@
 mod error;
 mod figures;
 mod grid;
+mod lock;
 mod merge;
 mod run;
+pub mod runner;
 mod store;
 
 pub use error::{ParseError, SweepError};
 pub use figures::figures;
 pub use grid::{Grid, GridPoint, ParamRange, Shard, point_seed};
+pub use lock::{DirLock, LOCK_FILE};
 pub use merge::{MISSING_LISTED, MergeReport, merge};
 pub use run::{SweepReport, run_sweep, run_sweep_until};
 pub use store::{

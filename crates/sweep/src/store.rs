@@ -2,6 +2,7 @@
 
 use crate::error::SweepError;
 use crate::grid::{Grid, ParamRange, Shard};
+use crate::runner::RunSpec;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -198,8 +199,8 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> 
     std::fs::rename(&tmp, path).map_err(|e| SweepError::io(path, e))
 }
 
-/// Writes `dir/sweep.json`.
-pub(crate) fn write_spec(dir: &Path, spec: &SweepSpec) -> Result<(), SweepError> {
+/// The text of `sweep.json` for `spec`.
+fn spec_text(spec: &SweepSpec, path: &Path) -> Result<String, SweepError> {
     let file = SpecFile {
         format: SPEC_FORMAT.to_string(),
         params: spec.grid.params.clone(),
@@ -207,24 +208,34 @@ pub(crate) fn write_spec(dir: &Path, spec: &SweepSpec) -> Result<(), SweepError>
         outputs: spec.outputs.clone(),
         fingerprint: spec.fingerprint.clone(),
     };
-    let path = dir.join(SPEC_FILE);
     let mut text = serde_json::to_string_pretty(&file).map_err(|e| SweepError::Spec {
-        path: path.clone(),
+        path: path.to_path_buf(),
         message: e.to_string(),
     })?;
     text.push('\n');
-    write_atomic(&path, text.as_bytes())
+    Ok(text)
+}
+
+/// Writes `dir/sweep.json`.
+pub(crate) fn write_spec(dir: &Path, spec: &SweepSpec) -> Result<(), SweepError> {
+    let path = dir.join(SPEC_FILE);
+    write_atomic(&path, spec_text(spec, &path)?.as_bytes())
 }
 
 /// Reads `dir/sweep.json`.
 pub fn read_spec(dir: &Path) -> Result<SweepSpec, SweepError> {
     let path = dir.join(SPEC_FILE);
     let text = std::fs::read_to_string(&path).map_err(|e| SweepError::io(&path, e))?;
+    parse_spec(&text, &path)
+}
+
+/// Parses the text of a `sweep.json` read from `path`.
+fn parse_spec(text: &str, path: &Path) -> Result<SweepSpec, SweepError> {
     let spec_err = |message: String| SweepError::Spec {
-        path: path.clone(),
+        path: path.to_path_buf(),
         message,
     };
-    let file: SpecFile = serde_json::from_str(&text).map_err(|e| spec_err(e.to_string()))?;
+    let file: SpecFile = serde_json::from_str(text).map_err(|e| spec_err(e.to_string()))?;
     if file.format != SPEC_FORMAT {
         return Err(spec_err(format!(
             "format `{}`; allowed: `{SPEC_FORMAT}`",
@@ -241,6 +252,22 @@ pub fn read_spec(dir: &Path) -> Result<SweepSpec, SweepError> {
     };
     spec.validate().map_err(|e| spec_err(e.to_string()))?;
     Ok(spec)
+}
+
+/// `sweep.json` is the runner's spec of a sweep: a resumed sweep must agree in grid, outputs
+/// and fingerprint (the shard may differ).
+impl RunSpec for SweepSpec {
+    fn file_name(&self) -> &str {
+        SPEC_FILE
+    }
+
+    fn render(&self) -> Result<String, SweepError> {
+        spec_text(self, Path::new(SPEC_FILE))
+    }
+
+    fn difference(&self, stored: &str, path: &Path) -> Result<Option<String>, SweepError> {
+        Ok(parse_spec(stored, path)?.difference(self))
+    }
 }
 
 /// One row of `results.csv`.
