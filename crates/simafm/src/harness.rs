@@ -1,4 +1,5 @@
-//! The pushing task on the simulated AFM, and its Monte Carlo (issue 5): the glue between the
+//! The pushing task on the simulated AFM, and the seeded trials of its Monte Carlo
+//! ([`crate::monte_carlo`]): the glue between the
 //! controllers (`nanopush-controller`, which know only the `Instrument` trait) and
 //! [`SimulatedAfm`], with the ground truth a real instrument cannot give.
 //!

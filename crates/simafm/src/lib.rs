@@ -4,6 +4,7 @@
 
 mod afm;
 pub mod harness;
+pub mod monte_carlo;
 pub mod tip_substrate;
 
 pub use afm::{ParticleEvent, SimulatedAfm, TruthSample};

@@ -4,22 +4,21 @@
 use crate::scenario_args::ScenarioArgs;
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use indicatif::{ProgressBar, ProgressStyle};
 use nanopush_controller::probe::Phase;
 use nanopush_controller::push::{ContactOutcome, PushEnd};
 use nanopush_controller::task::{Outcome, ParticleSelector, TaskReport};
 use nanopush_io::Table;
 use nanopush_physics::params::{Setup, Strategy};
 use nanopush_plot::{Figure, Panel, Series};
-use nanopush_simafm::harness::{
-    SimTask, TaskSpec, run_simulated_task, run_simulated_task_with, trial,
+use nanopush_simafm::harness::{SimTask, TaskSpec, run_simulated_task, trial};
+use nanopush_simafm::monte_carlo::{
+    McSummary, MonteCarlo, TRIAL_COLUMNS, TrialRow, fault_row, outcome_name, strategy_name,
+    summarise,
 };
-use rayon::prelude::*;
+use nanopush_sweep::runner::{Indices, RunDir, RunOptions, RunReport, Stop, TextSpec};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Pushing strategy on the command line.
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
@@ -114,6 +113,8 @@ pub fn run(args: &PushArgs) -> anyhow::Result<ExitCode> {
     if args.trials == 0 {
         bail!("--trials 0: allowed 1 or more");
     }
+    // refuse a count beyond the runner's limit before any work
+    Indices::all(args.trials).with_context(|| format!("--trials {}", args.trials))?;
     let single = |setup: &Setup, spec: &TaskSpec, seed: u64| -> anyhow::Result<ExitCode> {
         let task = run_simulated_task(setup, spec, seed)?;
         write_task(setup, spec, &task, &args.out)?;
@@ -132,9 +133,13 @@ pub fn run(args: &PushArgs) -> anyhow::Result<ExitCode> {
     if args.trials == 1 {
         return single(&setup, &spec, seed);
     }
-    let summary = monte_carlo(&setup, &spec, seed, args.trials, args.jitter, &args.out)?;
+    let (summary, report) = monte_carlo(&setup, &spec, seed, args.trials, args.jitter, &args.out)?;
     print_summary(&summary, &args.out);
-    Ok(ExitCode::SUCCESS)
+    Ok(if report.interrupted {
+        ExitCode::from(130)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// `report.json`: the issue's keys (SI, units in the names) and the ground truth.
@@ -173,13 +178,6 @@ of F_ref) to the last sample \
 of a tick that still advanced the path toward C (the push proper: not the stage's stop at C, nor \
 the N_loss samples of a contact-loss run); the value is max(e) - min(e), and the \
 task reports the largest over its pushes; null for controller I or when no push reached F_ref";
-
-fn strategy_name(s: Strategy) -> &'static str {
-    match s {
-        Strategy::Height => "height",
-        Strategy::Force => "force",
-    }
-}
 
 /// Writes one task's outputs into `dir`: `report.json`, `report.md`, `trace.csv`, `force.svg`,
 /// `before.gwy/.png`, `after.gwy/.png`.
@@ -458,15 +456,6 @@ fn report_md(spec: &TaskSpec, task: &SimTask) -> String {
     s
 }
 
-/// The `report.json` name of an outcome (snake case, e.g. `lost_particle`), used in every
-/// file and printout.
-fn outcome_name(o: Outcome) -> String {
-    serde_json::to_value(o)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_owned))
-        .unwrap_or_else(|| format!("{o:?}"))
-}
-
 /// How a push ended, for people.
 fn push_end_text(end: &PushEnd) -> String {
     match *end {
@@ -531,92 +520,14 @@ pub fn print_task(task: &SimTask, dir: &Path) {
     );
 }
 
-/// One Monte Carlo trial's row of `trials.csv`.
-#[derive(Debug, Clone, Serialize, serde::Deserialize)]
-struct TrialRow {
-    index: u64,
-    seed: u64,
-    success: bool,
-    outcome: String,
-    final_error_m: f64,
-    true_final_error_m: f64,
-    retries: u32,
-    push_distance_m: f64,
-    max_normal_force_n: f64,
-    force_tracking_pp_n: f64,
-    instrument_time_s: f64,
-}
+/// File name of the Monte Carlo's trial table inside the output folder.
+const TRIALS_FILE: &str = "trials.csv";
 
-/// The Monte Carlo summary (`summary.json`).
-#[derive(Debug, Serialize)]
-pub struct McSummary {
-    trials: usize,
-    strategy: &'static str,
-    success_rate: f64,
-    final_error_median_m: f64,
-    final_error_p95_m: f64,
-    final_error_max_m: f64,
-    true_error_median_m: f64,
-    true_error_p95_m: f64,
-    true_error_max_m: f64,
-    retries_mean: f64,
-    retries_max: u32,
-    force_tracking_pp_median_n: Option<f64>,
-    force_tracking_pp_p95_n: Option<f64>,
-    force_tracking_pp_max_n: Option<f64>,
-    max_normal_force_n: f64,
-    outcomes: std::collections::BTreeMap<String, usize>,
-}
-
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let pos = q * (sorted.len() - 1) as f64;
-    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
-    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
-}
-
-fn summarise(rows: &[TrialRow], strategy: Strategy) -> McSummary {
-    let sorted = |f: &dyn Fn(&TrialRow) -> f64| {
-        let mut v: Vec<f64> = rows.iter().map(f).filter(|v| v.is_finite()).collect();
-        v.sort_by(f64::total_cmp);
-        v
-    };
-    let err = sorted(&|r| r.final_error_m);
-    let truth = sorted(&|r| r.true_final_error_m);
-    let pp = sorted(&|r| r.force_tracking_pp_n);
-    let mut outcomes = std::collections::BTreeMap::new();
-    for r in rows {
-        *outcomes.entry(r.outcome.clone()).or_insert(0) += 1;
-    }
-    let n = rows.len().max(1) as f64;
-    McSummary {
-        trials: rows.len(),
-        strategy: strategy_name(strategy),
-        success_rate: rows.iter().filter(|r| r.success).count() as f64 / n,
-        final_error_median_m: quantile(&err, 0.5),
-        final_error_p95_m: quantile(&err, 0.95),
-        final_error_max_m: err.last().copied().unwrap_or(f64::NAN),
-        true_error_median_m: quantile(&truth, 0.5),
-        true_error_p95_m: quantile(&truth, 0.95),
-        true_error_max_m: truth.last().copied().unwrap_or(f64::NAN),
-        retries_mean: rows.iter().map(|r| f64::from(r.retries)).sum::<f64>() / n,
-        retries_max: rows.iter().map(|r| r.retries).max().unwrap_or(0),
-        force_tracking_pp_median_n: (!pp.is_empty()).then(|| quantile(&pp, 0.5)),
-        force_tracking_pp_p95_n: (!pp.is_empty()).then(|| quantile(&pp, 0.95)),
-        force_tracking_pp_max_n: pp.last().copied(),
-        max_normal_force_n: rows
-            .iter()
-            .map(|r| r.max_normal_force_n)
-            .fold(0.0, f64::max),
-        outcomes,
-    }
-}
-
-/// Runs `trials` seeded trials in parallel, appending each finished one to
-/// `DIR/trials.csv`; a re-run with the same arguments skips the finished ones. Ctrl-C stops
-/// starting new trials and keeps what is done.
+/// Runs `trials` seeded trials in parallel on the runner of `nanopush-sweep`, appending each
+/// finished one to `DIR/trials.csv` (`DIR` locked while it runs), and writes their summary to
+/// `DIR/summary.json`. A re-run with the same arguments (checked against `DIR/spec.txt`, the
+/// difference named otherwise) runs only the missing trials. Ctrl-C stops starting new trials
+/// and keeps what is done (the report says `interrupted`).
 pub fn monte_carlo(
     setup: &Setup,
     spec: &TaskSpec,
@@ -624,185 +535,98 @@ pub fn monte_carlo(
     trials: u64,
     jitter: f64,
     dir: &Path,
-) -> anyhow::Result<McSummary> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create `{}`", dir.display()))?;
-    let spec_text = format!(
-        "scenario:\n{}\nparticle: {:?}\ntarget_m: {:?}\nstrategy: {}\nseed: {seed}\njitter_m: {jitter}\n",
-        nanopush_scenario::to_toml(setup),
-        spec.particle,
-        spec.target,
-        strategy_name(spec.strategy)
+) -> anyhow::Result<(McSummary, RunReport)> {
+    let work = Indices::all(trials)?;
+    let entries = [
+        ("scenario", nanopush_scenario::to_toml(setup)),
+        ("particle", format!("{:?}", spec.particle)),
+        ("target_m", format!("{:?}", spec.target)),
+        ("strategy", strategy_name(spec.strategy).to_string()),
+        ("seed", seed.to_string()),
+        ("jitter_m", jitter.to_string()),
+        ("trials", trials.to_string()),
+    ];
+    let run_spec = TextSpec::new(
+        "spec.txt",
+        entries.map(|(k, v)| (k.to_string(), v)).to_vec(),
     );
-    let spec_path = dir.join("spec.txt");
-    if let Ok(old) = std::fs::read_to_string(&spec_path) {
-        if old != spec_text {
-            bail!(
-                "`{}` holds trials of different arguments; use a new --out folder",
-                dir.display()
-            );
-        }
-    } else {
-        std::fs::write(&spec_path, &spec_text)?;
-    }
-    let path = dir.join("trials.csv");
-    let mut done: Vec<TrialRow> = Vec::new();
-    if path.exists() {
-        let mut rdr = csv::Reader::from_path(&path)
-            .with_context(|| format!("cannot read `{}`", path.display()))?;
-        for (line, row) in rdr.deserialize::<TrialRow>().enumerate() {
-            // a row cut by a kill is dropped and re-run
-            if let Ok(r) = row {
-                done.push(r);
-            } else {
-                eprintln!(
-                    "{}: line {} unreadable, re-running it",
-                    path.display(),
-                    line + 2
-                );
-            }
-        }
-    }
-    let finished: std::collections::HashSet<u64> = done.iter().map(|r| r.index).collect();
-    let todo: Vec<u64> = (0..trials).filter(|i| !finished.contains(i)).collect();
-    if !finished.is_empty() {
-        eprintln!(
-            "{} of {trials} trials already in {}; running the other {}",
-            finished.len(),
-            path.display(),
-            todo.len()
-        );
-    }
-    let new_file = done.is_empty();
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .write(true)
-        .truncate(new_file)
-        .append(!new_file)
-        .open(&path)?;
-    let writer = Mutex::new(
-        csv::WriterBuilder::new()
-            .has_headers(new_file)
-            .from_writer(file),
-    );
-    if !new_file {
-        // rewrite the readable rows so a torn last line does not stay in the file
-        let mut w = csv::Writer::from_path(&path)?;
-        for r in &done {
-            w.serialize(r)?;
-        }
-        w.flush()?;
-        *writer.lock().expect("not poisoned") = csv::WriterBuilder::new()
-            .has_headers(false)
-            .from_writer(std::fs::OpenOptions::new().append(true).open(&path)?);
-    }
-    // every trial shares the scenario's imaging physics: one amplitude–distance lookup
-    let lookup = nanopush_sim::scan::AmplitudeLookup::from_setup(setup)?;
-    let stop = std::sync::Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // a second handler (another command in the same process) is not an error here
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
-    let bar = ProgressBar::new(todo.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} trials, {elapsed} elapsed, eta {eta}")
-            .expect("template"),
-    );
-    let new_rows: Vec<anyhow::Result<TrialRow>> = todo
-        .par_iter()
-        .filter_map(|&i| {
-            if stop.load(Ordering::SeqCst) {
-                return None;
-            }
-            let (s, t, trial_seed) = trial(setup, spec, seed, i, jitter);
+    let header = TRIAL_COLUMNS.map(String::from).to_vec();
+    let mut run = RunDir::<TrialRow>::open(dir, TRIALS_FILE, header, &run_spec)?;
+    let mc = MonteCarlo::new(setup, *spec, seed, jitter)?;
+    let options = RunOptions {
+        progress: true,
+        stop: Stop::CtrlC,
+    };
+    let report = run.run(
+        &work,
+        &options,
+        |i| {
             // an instrument fault of one trial (e.g. a safety stop outside a push) is that
             // trial's outcome, not the end of the run
-            let row: anyhow::Result<TrialRow> = Ok(
-                match run_simulated_task_with(&s, &t, trial_seed, Some(&lookup)) {
-                    Ok(task) => row_of(i, trial_seed, &task),
-                    Err(e) => fault_row(i, trial_seed, &e),
-                },
-            );
-            if let Ok(r) = &row {
-                let mut w = writer.lock().expect("not poisoned");
-                let _ = w
-                    .serialize(r)
-                    .and_then(|_| w.flush().map_err(csv::Error::from));
+            let (row, fault) = mc.trial_row(i);
+            if let Some(e) = fault {
+                eprintln!("trial {i} (seed {}): fault: {e}", row.seed);
             }
-            bar.inc(1);
-            Some(row)
-        })
-        .collect();
-    bar.finish_and_clear();
-    for r in new_rows {
-        done.push(r?);
+            row
+        },
+        |i, message| {
+            let seed = mc.seed_of(i);
+            eprintln!("trial {i} (seed {seed}): fault: {message}");
+            fault_row(i, seed)
+        },
+    )?;
+    let path = run.table_path().to_path_buf();
+    if report.skipped > 0 {
+        eprintln!(
+            "{} of {trials} trials were already in {}; ran {} more",
+            report.skipped,
+            path.display(),
+            report.done
+        );
     }
-    done.sort_by_key(|r| r.index);
-    if stop.load(Ordering::SeqCst) {
+    let mut rows = run.rows()?;
+    rows.sort_by_key(|r| r.index);
+    if report.interrupted {
         eprintln!(
             "interrupted: {} of {trials} trials done and kept in {}; re-run to finish",
-            done.len(),
+            rows.len(),
             path.display()
         );
     }
-    let summary = summarise(&done, spec.strategy);
+    let summary = summarise(&rows, spec.strategy);
     nanopush_io::write_json(&summary, dir.join("summary.json"))?;
-    Ok(summary)
+    Ok((summary, report))
 }
 
-fn row_of(index: u64, seed: u64, task: &SimTask) -> TrialRow {
-    let r = &task.report;
-    TrialRow {
-        index,
-        seed,
-        success: r.success,
-        outcome: outcome_name(r.outcome),
-        final_error_m: r.final_error_m,
-        true_final_error_m: task.true_error_m,
-        retries: r.retries,
-        push_distance_m: r.push_distance_m,
-        max_normal_force_n: r.max_normal_force_n,
-        force_tracking_pp_n: r.force_tracking_pp_n.unwrap_or(f64::NAN),
-        instrument_time_s: r.instrument_time_s,
-    }
-}
-
-/// A trial that ended in a fault ([`nanopush_simafm::harness::HarnessError`]): outcome
-/// `Fault`, not a success, errors and forces unknown (NaN); the message goes to stderr.
-fn fault_row(index: u64, seed: u64, e: &nanopush_simafm::harness::HarnessError) -> TrialRow {
-    eprintln!("trial {index} (seed {seed}): fault: {e}");
-    TrialRow {
-        index,
-        seed,
-        success: false,
-        outcome: "fault".into(),
-        final_error_m: f64::NAN,
-        true_final_error_m: f64::NAN,
-        retries: 0,
-        push_distance_m: f64::NAN,
-        max_normal_force_n: f64::NAN,
-        force_tracking_pp_n: f64::NAN,
-        instrument_time_s: f64::NAN,
-    }
+/// A length statistic in nm with one decimal; `n/a` when it is infinite (it reaches a lost
+/// trial) or there are no trials.
+fn nm_stat(v: Option<f64>) -> String {
+    v.map_or_else(|| "n/a".to_string(), |v| format!("{:.1} nm", v * 1e9))
 }
 
 fn print_summary(s: &McSummary, dir: &Path) {
     println!(
-        "{} trials ({}): success {:.1} %; final error median {:.1} nm, 95th percentile {:.1} nm, \
-         max {:.1} nm (true: median {:.1} nm, 95th {:.1} nm, max {:.1} nm); retries mean {:.2}, \
-         max {}",
+        "{} trials ({}): success {:.1} %; final error median {}, 95th percentile {}, max {} \
+         (true: median {}, 95th {}, max {}); retries mean {:.2}, max {}",
         s.trials,
         s.strategy,
         s.success_rate * 100.0,
-        s.final_error_median_m * 1e9,
-        s.final_error_p95_m * 1e9,
-        s.final_error_max_m * 1e9,
-        s.true_error_median_m * 1e9,
-        s.true_error_p95_m * 1e9,
-        s.true_error_max_m * 1e9,
+        nm_stat(s.final_error_median_m),
+        nm_stat(s.final_error_p95_m),
+        nm_stat(s.final_error_max_m),
+        nm_stat(s.true_error_median_m),
+        nm_stat(s.true_error_p95_m),
+        nm_stat(s.true_error_max_m),
         s.retries_mean,
         s.retries_max
     );
+    if s.lost_trials > 0 || s.unlocated_trials > 0 {
+        println!(
+            "{} lost (no true final position), {} not found in the final image: counted as \
+             failures with an infinite error",
+            s.lost_trials, s.unlocated_trials
+        );
+    }
     if let (Some(med), Some(p95), Some(max)) = (
         s.force_tracking_pp_median_n,
         s.force_tracking_pp_p95_n,

@@ -108,7 +108,7 @@ pub fn run_grid_with(
         fingerprint: fingerprint(&nanopush_scenario::to_toml(&base)),
     };
     // Validate the keys on the first point before starting: a typo fails at once.
-    if let Some(first) = spec.grid.points().first() {
+    if let Some(first) = spec.grid.point(0).as_ref() {
         point_scenario(&builder, first).map_err(anyhow::Error::msg)?;
     }
     let report = nanopush_sweep::run_sweep(&spec, out, !run.no_progress, |point| {
