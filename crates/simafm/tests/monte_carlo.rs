@@ -12,8 +12,8 @@
 
 use nanopush_controller::task::ParticleSelector;
 use nanopush_physics::params::{Setup, Strategy};
-use nanopush_sim::scan::AmplitudeLookup;
-use nanopush_simafm::harness::{TaskSpec, run_simulated_task_with, trial};
+use nanopush_simafm::harness::TaskSpec;
+use nanopush_simafm::monte_carlo::{McSummary, MonteCarlo, TrialRow, summarise};
 
 const TRIALS: u64 = 20;
 
@@ -29,59 +29,54 @@ fn realistic() -> Setup {
         .expect("valid scenario")
 }
 
-/// (success, true final error in m, force tracking p-p in N or NaN) of each trial, two
-/// worker threads.
-fn run(setup: &Setup, strategy: Strategy) -> Vec<(bool, f64, f64)> {
+/// The rows of the trials (two worker threads) and the summary `nanopush push --trials`
+/// reports for them.
+fn run(setup: &Setup, strategy: Strategy) -> (Vec<TrialRow>, McSummary) {
     let p = &setup.sample.particles[0];
     let spec = TaskSpec {
         particle: ParticleSelector::Position([p.x, p.y]),
         target: [p.x, p.y + 0.87e-6],
         strategy,
     };
-    let lookup = AmplitudeLookup::from_setup(setup).expect("lookup");
-    let one = |i: u64| {
-        let (s, t, seed) = trial(setup, &spec, 2026, i, 100e-9);
-        match run_simulated_task_with(&s, &t, seed, Some(&lookup)) {
-            Ok(task) => (
-                task.report.success,
-                task.true_error_m,
-                task.report.force_tracking_pp_n.unwrap_or(f64::NAN),
-            ),
-            Err(_) => (false, f64::INFINITY, f64::NAN),
-        }
-    };
-    std::thread::scope(|sc| {
+    let mc = MonteCarlo::new(setup, spec, 2026, 100e-9).expect("lookup");
+    let one = |i: u64| mc.trial_row(i).0;
+    let rows = std::thread::scope(|sc| {
         let odd = sc.spawn(|| (1..TRIALS).step_by(2).map(one).collect::<Vec<_>>());
         let mut all: Vec<_> = (0..TRIALS).step_by(2).map(one).collect();
         all.extend(odd.join().expect("worker"));
         all
-    })
+    });
+    let summary = summarise(&rows, strategy);
+    (rows, summary)
 }
 
 fn check(strategy: Strategy, min_success: f64, max_median: f64, max_error: f64) {
-    let rows = run(&realistic(), strategy);
-    let success = rows.iter().filter(|r| r.0).count() as f64 / rows.len() as f64;
-    // a lost particle (NaN) counts as an infinite error
-    let mut err: Vec<f64> = rows
-        .iter()
-        .map(|r| if r.1.is_finite() { r.1 } else { f64::INFINITY })
-        .collect();
-    err.sort_by(f64::total_cmp);
-    let median = 0.5 * (err[err.len() / 2 - 1] + err[err.len() / 2]);
-    eprintln!("{strategy:?}: success {success}, median {median:e} m, errors {err:?}");
-    assert!(success >= min_success, "success rate {success}");
+    let (rows, s) = run(&realistic(), strategy);
+    eprintln!("{strategy:?}: {s:?}");
+    // a lost particle makes the reported statistics infinite (None): the floors then fail
+    assert!(
+        s.success_rate >= min_success,
+        "success rate {}",
+        s.success_rate
+    );
+    let median = s.true_error_median_m.expect("median true error finite");
     assert!(median <= max_median, "median true error {median:e} m");
-    let worst = err[err.len() - 1];
+    let worst = s.true_error_max_m.expect("no lost trial");
     assert!(worst <= max_error, "largest true error {worst:e} m");
-    let tracking = rows.iter().map(|r| r.2).filter(|t| t.is_finite());
+    assert_eq!(s.lost_trials, 0);
     if strategy == Strategy::Force {
-        let pp = tracking.fold(0.0, f64::max);
+        let pp = s
+            .force_tracking_pp_max_n
+            .expect("controller II reports tracking");
         assert!(pp > 0.0 && pp <= 6e-9, "force tracking {pp:e} N p-p");
     } else {
-        assert_eq!(tracking.count(), 0, "controller I reports no tracking");
+        assert_eq!(
+            s.force_tracking_trials, 0,
+            "controller I reports no tracking"
+        );
+        assert!(rows.iter().all(|r| r.force_tracking_pp_n.is_none()));
     }
 }
-
 /// Controller I: at least 90 % of the trials succeed, the median true error is at most 12 nm
 /// and none is off by more than 25 nm.
 #[test]

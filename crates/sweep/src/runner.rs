@@ -512,18 +512,53 @@ fn for_each_row<R: DeserializeOwned>(
     header: &[String],
     mut each: impl FnMut(u64, R),
 ) -> Result<(), SweepError> {
+    let names = csv::StringRecord::from(header.to_vec());
+    for_each_record(path, header, |line, record| {
+        let err = |column: Option<&str>, message: String| SweepError::Csv {
+            path: path.to_path_buf(),
+            line,
+            column: column.map(str::to_string),
+            message,
+        };
+        let index: u64 = record[0].parse().map_err(|_| {
+            err(
+                Some("index"),
+                format!("`{}` is not a work-item index", &record[0]),
+            )
+        })?;
+        let row: R = record.deserialize(Some(&names)).map_err(|e| {
+            let column = match e.kind() {
+                csv::ErrorKind::Deserialize { err, .. } => err.field(),
+                _ => None,
+            }
+            .and_then(|f| header.get(f as usize))
+            .map(String::as_str);
+            err(column, e.to_string())
+        })?;
+        each(index, row);
+        Ok(())
+    })
+}
+
+/// Reads the CSV table at `path`, checks that its first line is `header` and that every
+/// record has one field per column, and calls `each(line, record)` for every record after
+/// the header (`line` 1-based). Errors name the line.
+pub(crate) fn for_each_record(
+    path: &Path,
+    header: &[String],
+    mut each: impl FnMut(u64, &csv::StringRecord) -> Result<(), SweepError>,
+) -> Result<(), SweepError> {
     let file = File::open(path).map_err(|e| SweepError::io(path, e))?;
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
         .from_reader(std::io::BufReader::new(file));
-    let err = |line: u64, column: Option<&str>, message: String| SweepError::Csv {
+    let err = |line: u64, message: String| SweepError::Csv {
         path: path.to_path_buf(),
         line,
-        column: column.map(str::to_string),
+        column: None,
         message,
     };
-    let names = csv::StringRecord::from(header.to_vec());
     let mut record = csv::StringRecord::new();
     let mut first = true;
     loop {
@@ -532,16 +567,15 @@ fn for_each_row<R: DeserializeOwned>(
             Ok(false) => break,
             Err(e) => {
                 let line = e.position().map_or(0, |p| p.line());
-                return Err(err(line, None, e.to_string()));
+                return Err(err(line, e.to_string()));
             }
         }
         let line = record.position().map_or(0, |p| p.line());
         if first {
             first = false;
-            if record != names {
+            if record.iter().ne(header.iter().map(String::as_str)) {
                 return Err(err(
                     line,
-                    None,
                     format!(
                         "header `{}`, expected `{}`",
                         record.iter().collect::<Vec<_>>().join(","),
@@ -554,7 +588,6 @@ fn for_each_row<R: DeserializeOwned>(
         if record.len() != header.len() {
             return Err(err(
                 line,
-                None,
                 format!(
                     "{} fields, expected {} ({})",
                     record.len(),
@@ -563,26 +596,10 @@ fn for_each_row<R: DeserializeOwned>(
                 ),
             ));
         }
-        let index: u64 = record[0].parse().map_err(|_| {
-            err(
-                line,
-                Some("index"),
-                format!("`{}` is not a work-item index", &record[0]),
-            )
-        })?;
-        let row: R = record.deserialize(Some(&names)).map_err(|e| {
-            let column = match e.kind() {
-                csv::ErrorKind::Deserialize { err, .. } => err.field(),
-                _ => None,
-            }
-            .and_then(|f| header.get(f as usize))
-            .map(String::as_str);
-            err(line, column, e.to_string())
-        })?;
-        each(index, row);
+        each(line, &record)?;
     }
     if first {
-        return Err(err(1, None, "empty file, expected a header".to_string()));
+        return Err(err(1, "empty file, expected a header".to_string()));
     }
     Ok(())
 }

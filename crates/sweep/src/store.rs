@@ -300,70 +300,25 @@ pub(crate) struct RawRow {
 /// Reads and checks a `results.csv` against `spec`: the header, the field count, every number,
 /// that the index is on the grid and that the parameter values are the grid's.
 pub(crate) fn read_raw(path: &Path, spec: &SweepSpec) -> Result<Vec<RawRow>, SweepError> {
-    let file = std::fs::File::open(path).map_err(|e| SweepError::io(path, e))?;
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .from_reader(std::io::BufReader::new(file));
     let header = spec.header();
     let np = spec.grid.params.len();
     let no = spec.outputs.len();
-    let err = |line: u64, column: Option<&str>, message: String| SweepError::Csv {
-        path: path.to_path_buf(),
-        line,
-        column: column.map(str::to_string),
-        message,
-    };
     let mut rows = Vec::new();
-    let mut record = csv::StringRecord::new();
-    let mut first = true;
-    loop {
-        match reader.read_record(&mut record) {
-            Ok(true) => {}
-            Ok(false) => break,
-            Err(e) => {
-                let line = e.position().map_or(0, |p| p.line());
-                return Err(err(line, None, e.to_string()));
-            }
-        }
-        let line = record.position().map_or(0, |p| p.line());
-        if first {
-            first = false;
-            if record.iter().ne(header.iter().map(String::as_str)) {
-                return Err(err(
-                    line,
-                    None,
-                    format!(
-                        "header `{}`, expected `{}`",
-                        record.iter().collect::<Vec<_>>().join(","),
-                        header.join(",")
-                    ),
-                ));
-            }
-            continue;
-        }
-        if record.len() != header.len() {
-            return Err(err(
-                line,
-                None,
-                format!(
-                    "{} fields, expected {} ({})",
-                    record.len(),
-                    header.len(),
-                    header.join(",")
-                ),
-            ));
-        }
+    crate::runner::for_each_record(path, &header, |line, record| {
+        let err = |column: Option<&str>, message: String| SweepError::Csv {
+            path: path.to_path_buf(),
+            line,
+            column: column.map(str::to_string),
+            message,
+        };
         let index: usize = record[0].parse().map_err(|_| {
             err(
-                line,
                 Some("index"),
                 format!("`{}` is not a grid index", &record[0]),
             )
         })?;
         let point = spec.grid.point(index).ok_or_else(|| {
             err(
-                line,
                 Some("index"),
                 format!("{index} is past the grid's {} points", spec.grid.len()),
             )
@@ -373,10 +328,9 @@ pub(crate) fn read_raw(path: &Path, spec: &SweepSpec) -> Result<Vec<RawRow>, Swe
             let cell = &record[1 + j];
             let v: f64 = cell
                 .parse()
-                .map_err(|_| err(line, Some(key), format!("`{cell}` is not a number")))?;
+                .map_err(|_| err(Some(key), format!("`{cell}` is not a number")))?;
             if v != *value {
                 return Err(err(
-                    line,
                     Some(key),
                     format!(
                         "{cell} is not the grid value {} of index {index}",
@@ -393,14 +347,13 @@ pub(crate) fn read_raw(path: &Path, spec: &SweepSpec) -> Result<Vec<RawRow>, Swe
                 f64::NAN
             } else {
                 cell.parse()
-                    .map_err(|_| err(line, Some(name), format!("`{cell}` is not a number")))?
+                    .map_err(|_| err(Some(name), format!("`{cell}` is not a number")))?
             };
             outputs.push(v);
         }
         let status = record[1 + np + no].to_string();
         if status.is_empty() {
             return Err(err(
-                line,
                 Some("status"),
                 "empty; allowed: `ok` or an error text".to_string(),
             ));
@@ -414,10 +367,8 @@ pub(crate) fn read_raw(path: &Path, spec: &SweepSpec) -> Result<Vec<RawRow>, Swe
             },
             record: record.clone(),
         });
-    }
-    if first {
-        return Err(err(1, None, "empty file, expected a header".to_string()));
-    }
+        Ok(())
+    })?;
     Ok(rows)
 }
 
