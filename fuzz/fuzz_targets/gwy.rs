@@ -9,7 +9,7 @@
 //!
 //! `-malloc_limit_mb=16` fails any single allocation above 16 MiB: from at most 8 KiB of
 //! input, every count is checked against the bytes that remain, so none may come near it.
-//! Last run (2026-12-17, cargo-fuzz 0.13.2, stable): 5.9 M inputs in 240 s plus 1.7 M with
+//! Last run (cargo-fuzz 0.13.2, stable): 5.9 M inputs in 240 s plus 1.7 M with
 //! the allocation limit, 959 coverage edges, no failure.
 
 #![no_main]

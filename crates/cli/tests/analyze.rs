@@ -1,5 +1,5 @@
 //! `nanopush analyze` on simulator traces and on malformed CSV, and the predictive display
-//! against the simulator's truth (issue 6).
+//! against the simulator's truth.
 
 mod common;
 use common::*;
@@ -54,7 +54,7 @@ fn predictive_display_tracks_the_default_sliding_push_within_10_nm() {
     );
 }
 
-/// `analyze --json` on the simulator's own trace: the keys of issue 6, the landmarks where the
+/// `analyze --json` on the simulator's own trace: the documented keys, the landmarks where the
 /// simulator put them (within 2 samples), and the plot file.
 #[test]
 fn analyze_json_of_a_simulated_push() {

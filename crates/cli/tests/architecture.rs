@@ -124,6 +124,7 @@ fn allowed_external(name: &str) -> Option<&'static [&'static str]> {
             "rand_pcg",
             "rand_distr",
             "serde",
+            "serde_json",
             "thiserror",
         ],
         "nanopush-scenario" => &[
@@ -146,6 +147,7 @@ fn allowed_external(name: &str) -> Option<&'static [&'static str]> {
         "nanopush-plot" => &["plotters", "dejavu", "colorous", "png", "thiserror"],
         "nanopush-dataset" => &["rand", "rand_pcg", "serde", "thiserror"],
         "nanopush-sweep" => &[
+            "libc",
             "rayon",
             "indicatif",
             "csv",
@@ -231,7 +233,14 @@ fn the_controller_never_sees_the_simulator() {
 
 /// The crates the layer table calls pure: no file, clock, terminal or network I/O.
 const PURE: &[&str] = &[
-    "physics", "control", "image", "analysis", "sim", "imaging", "simafm", "dataset",
+    "physics",
+    "control",
+    "image",
+    "analysis",
+    "sim",
+    "imaging",
+    "simafm",
+    "dataset",
     "controller",
 ];
 
@@ -243,12 +252,22 @@ fn pure_crates_do_no_io_in_their_source() {
         assert!(!files.is_empty(), "crates/{krate}/src has no sources");
         for file in files {
             let text = std::fs::read_to_string(&file).expect("source");
-            for io in ["std::fs", "std::net", "std::process", "SystemTime", "Instant::now"] {
+            for io in [
+                "std::fs",
+                "std::net",
+                "std::process",
+                "SystemTime",
+                "Instant::now",
+            ] {
                 let used = text
                     .lines()
                     .filter(|l| !l.trim_start().starts_with("//"))
                     .any(|l| l.contains(io));
-                assert!(!used, "{} uses `{io}`: nanopush-{krate} must stay pure", file.display());
+                assert!(
+                    !used,
+                    "{} uses `{io}`: nanopush-{krate} must stay pure",
+                    file.display()
+                );
             }
         }
     }

@@ -1,4 +1,4 @@
-//! Image formation (MODEL.md §9.3–9.5) and the done-when criteria of issue 4: detection on
+//! Image formation (MODEL.md §9.3–9.5) and its accuracy targets: detection on
 //! images simulated by `nanopush_imaging::scan`, scored against the ground truth that travels
 //! with them.
 //!

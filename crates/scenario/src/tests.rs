@@ -1,7 +1,7 @@
 use super::*;
 use proptest::prelude::*;
 
-/// The keys issue 2 requires with exactly these names.
+/// The keys the README and MODEL.md document, with exactly these names.
 const CANONICAL_KEYS: &[&str] = &[
     "particle.radius",
     "particle.youngs_modulus",

@@ -108,11 +108,10 @@ fn start_outside_the_stage_range_is_an_error() {
 }
 
 /// Work snapshot (MODEL.md §7.3 item 4): the default push's solver statistics, so a change
-/// that doubles the work shows up in review. Recorded 2026-12-12: 4 624 equilibrium solves,
-/// 14 909 Newton iterations, 94 078 residual evaluations, 204 events, no dynamic phase
-/// (BENCHMARKS.md). 2026-12-17, with the Jacobian kept between solves (Broyden quasi-Newton
-/// iterations of one residual each, converged to rounding, while the tip sticks): 4 624
-/// solves, 28 103 iterations, 41 992 residuals.
+/// that doubles the work shows up in review (BENCHMARKS.md). With the Jacobian kept between
+/// solves (Broyden quasi-Newton iterations of one residual each, converged to rounding, while
+/// the tip sticks): 4 624 solves, 28 103 iterations, 41 992 residuals, 204 events, no dynamic
+/// phase.
 #[test]
 fn default_push_work_snapshot() {
     let r = run(&[]);

@@ -1,4 +1,4 @@
-//! Wall time of one whole pushing task on the simulated AFM (issue 5: under 2 s per particle):
+//! Wall time of one whole pushing task on the simulated AFM (target: under 2 s per particle):
 //! park, image, detect, plan, push 0.87 µm with retries, re-park, re-image, on the default
 //! scenario, with the amplitude–distance lookup computed once before measuring (it belongs to
 //! the set-up, not to the task; `AmplitudeLookup::from_setup`).

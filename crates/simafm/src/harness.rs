@@ -1,4 +1,5 @@
-//! The pushing task on the simulated AFM, and its Monte Carlo (issue 5): the glue between the
+//! The pushing task on the simulated AFM, and the seeded trials of its Monte Carlo
+//! ([`crate::monte_carlo`]): the glue between the
 //! controllers (`nanopush-controller`, which know only the `Instrument` trait) and
 //! [`SimulatedAfm`], with the ground truth a real instrument cannot give.
 //!
@@ -127,7 +128,7 @@ where
     // (−12 N/m measured on the simulated task, k = 16.9 N/m). The steady-sliding slope
     // (`nanopush_sim::force_sensitivity_of`, +0.37 N/m) holds only after the tip has slipped
     // to its steady position, hundreds of nm of travel later; a law on it moves z the wrong
-    // way within a tick and drove the force from 40 to 125 nN (session-3 trace).
+    // way within a tick and drove the force from 40 to 125 nN (a measured trace).
     let sensitivity = -caps.lever_stiffness;
     let mut push = PushSpec::from_setup(setup, spec.strategy, sensitivity);
     push.force_reference = nanopush_sim::force_reference_of(setup);

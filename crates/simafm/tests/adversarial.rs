@@ -1,4 +1,4 @@
-//! Adversarial cases of the whole pushing task on the simulated AFM (issue 5): each ends in a
+//! Adversarial cases of the whole pushing task on the simulated AFM: each ends in a
 //! clear reported outcome without the normal force passing the safety limit F_max
 //! (`controller.max_force`). The glued particle is in `task.rs`.
 

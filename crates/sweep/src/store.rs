@@ -2,6 +2,7 @@
 
 use crate::error::SweepError;
 use crate::grid::{Grid, ParamRange, Shard};
+use crate::runner::RunSpec;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -198,8 +199,8 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> 
     std::fs::rename(&tmp, path).map_err(|e| SweepError::io(path, e))
 }
 
-/// Writes `dir/sweep.json`.
-pub(crate) fn write_spec(dir: &Path, spec: &SweepSpec) -> Result<(), SweepError> {
+/// The text of `sweep.json` for `spec`.
+fn spec_text(spec: &SweepSpec, path: &Path) -> Result<String, SweepError> {
     let file = SpecFile {
         format: SPEC_FORMAT.to_string(),
         params: spec.grid.params.clone(),
@@ -207,24 +208,34 @@ pub(crate) fn write_spec(dir: &Path, spec: &SweepSpec) -> Result<(), SweepError>
         outputs: spec.outputs.clone(),
         fingerprint: spec.fingerprint.clone(),
     };
-    let path = dir.join(SPEC_FILE);
     let mut text = serde_json::to_string_pretty(&file).map_err(|e| SweepError::Spec {
-        path: path.clone(),
+        path: path.to_path_buf(),
         message: e.to_string(),
     })?;
     text.push('\n');
-    write_atomic(&path, text.as_bytes())
+    Ok(text)
+}
+
+/// Writes `dir/sweep.json`.
+pub(crate) fn write_spec(dir: &Path, spec: &SweepSpec) -> Result<(), SweepError> {
+    let path = dir.join(SPEC_FILE);
+    write_atomic(&path, spec_text(spec, &path)?.as_bytes())
 }
 
 /// Reads `dir/sweep.json`.
 pub fn read_spec(dir: &Path) -> Result<SweepSpec, SweepError> {
     let path = dir.join(SPEC_FILE);
     let text = std::fs::read_to_string(&path).map_err(|e| SweepError::io(&path, e))?;
+    parse_spec(&text, &path)
+}
+
+/// Parses the text of a `sweep.json` read from `path`.
+fn parse_spec(text: &str, path: &Path) -> Result<SweepSpec, SweepError> {
     let spec_err = |message: String| SweepError::Spec {
-        path: path.clone(),
+        path: path.to_path_buf(),
         message,
     };
-    let file: SpecFile = serde_json::from_str(&text).map_err(|e| spec_err(e.to_string()))?;
+    let file: SpecFile = serde_json::from_str(text).map_err(|e| spec_err(e.to_string()))?;
     if file.format != SPEC_FORMAT {
         return Err(spec_err(format!(
             "format `{}`; allowed: `{SPEC_FORMAT}`",
@@ -241,6 +252,22 @@ pub fn read_spec(dir: &Path) -> Result<SweepSpec, SweepError> {
     };
     spec.validate().map_err(|e| spec_err(e.to_string()))?;
     Ok(spec)
+}
+
+/// `sweep.json` is the runner's spec of a sweep: a resumed sweep must agree in grid, outputs
+/// and fingerprint (the shard may differ).
+impl RunSpec for SweepSpec {
+    fn file_name(&self) -> &str {
+        SPEC_FILE
+    }
+
+    fn render(&self) -> Result<String, SweepError> {
+        spec_text(self, Path::new(SPEC_FILE))
+    }
+
+    fn difference(&self, stored: &str, path: &Path) -> Result<Option<String>, SweepError> {
+        Ok(parse_spec(stored, path)?.difference(self))
+    }
 }
 
 /// One row of `results.csv`.
@@ -273,70 +300,25 @@ pub(crate) struct RawRow {
 /// Reads and checks a `results.csv` against `spec`: the header, the field count, every number,
 /// that the index is on the grid and that the parameter values are the grid's.
 pub(crate) fn read_raw(path: &Path, spec: &SweepSpec) -> Result<Vec<RawRow>, SweepError> {
-    let file = std::fs::File::open(path).map_err(|e| SweepError::io(path, e))?;
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .from_reader(std::io::BufReader::new(file));
     let header = spec.header();
     let np = spec.grid.params.len();
     let no = spec.outputs.len();
-    let err = |line: u64, column: Option<&str>, message: String| SweepError::Csv {
-        path: path.to_path_buf(),
-        line,
-        column: column.map(str::to_string),
-        message,
-    };
     let mut rows = Vec::new();
-    let mut record = csv::StringRecord::new();
-    let mut first = true;
-    loop {
-        match reader.read_record(&mut record) {
-            Ok(true) => {}
-            Ok(false) => break,
-            Err(e) => {
-                let line = e.position().map_or(0, |p| p.line());
-                return Err(err(line, None, e.to_string()));
-            }
-        }
-        let line = record.position().map_or(0, |p| p.line());
-        if first {
-            first = false;
-            if record.iter().ne(header.iter().map(String::as_str)) {
-                return Err(err(
-                    line,
-                    None,
-                    format!(
-                        "header `{}`, expected `{}`",
-                        record.iter().collect::<Vec<_>>().join(","),
-                        header.join(",")
-                    ),
-                ));
-            }
-            continue;
-        }
-        if record.len() != header.len() {
-            return Err(err(
-                line,
-                None,
-                format!(
-                    "{} fields, expected {} ({})",
-                    record.len(),
-                    header.len(),
-                    header.join(",")
-                ),
-            ));
-        }
+    crate::runner::for_each_record(path, &header, |line, record| {
+        let err = |column: Option<&str>, message: String| SweepError::Csv {
+            path: path.to_path_buf(),
+            line,
+            column: column.map(str::to_string),
+            message,
+        };
         let index: usize = record[0].parse().map_err(|_| {
             err(
-                line,
                 Some("index"),
                 format!("`{}` is not a grid index", &record[0]),
             )
         })?;
         let point = spec.grid.point(index).ok_or_else(|| {
             err(
-                line,
                 Some("index"),
                 format!("{index} is past the grid's {} points", spec.grid.len()),
             )
@@ -346,10 +328,9 @@ pub(crate) fn read_raw(path: &Path, spec: &SweepSpec) -> Result<Vec<RawRow>, Swe
             let cell = &record[1 + j];
             let v: f64 = cell
                 .parse()
-                .map_err(|_| err(line, Some(key), format!("`{cell}` is not a number")))?;
+                .map_err(|_| err(Some(key), format!("`{cell}` is not a number")))?;
             if v != *value {
                 return Err(err(
-                    line,
                     Some(key),
                     format!(
                         "{cell} is not the grid value {} of index {index}",
@@ -366,14 +347,13 @@ pub(crate) fn read_raw(path: &Path, spec: &SweepSpec) -> Result<Vec<RawRow>, Swe
                 f64::NAN
             } else {
                 cell.parse()
-                    .map_err(|_| err(line, Some(name), format!("`{cell}` is not a number")))?
+                    .map_err(|_| err(Some(name), format!("`{cell}` is not a number")))?
             };
             outputs.push(v);
         }
         let status = record[1 + np + no].to_string();
         if status.is_empty() {
             return Err(err(
-                line,
                 Some("status"),
                 "empty; allowed: `ok` or an error text".to_string(),
             ));
@@ -387,10 +367,8 @@ pub(crate) fn read_raw(path: &Path, spec: &SweepSpec) -> Result<Vec<RawRow>, Swe
             },
             record: record.clone(),
         });
-    }
-    if first {
-        return Err(err(1, None, "empty file, expected a header".to_string()));
-    }
+        Ok(())
+    })?;
     Ok(rows)
 }
 

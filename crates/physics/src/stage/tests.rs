@@ -288,7 +288,7 @@ fn staircase_speeds(p: &StageParams) -> (f64, f64) {
     (lo, hi)
 }
 
-/// Regression for the session-3 finding (MODEL.md §4.3): a quantised sensor with the dead
+/// Regression for the MODEL.md §4.3 finding: a quantised sensor with the dead
 /// band stops the stage for part of every set-point step (move–hold; the integrator's holds
 /// ring the 500 Hz resonance, so in some 1 ms windows it even runs backwards at ~1 µm/s),
 /// while a noise-equivalent
