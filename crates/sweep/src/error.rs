@@ -189,6 +189,28 @@ pub enum SweepError {
     /// `merge` was called without directories.
     #[error("merge: no sweep directories given")]
     NothingToMerge,
+    /// The merge output is one of its inputs.
+    #[error(
+        "merge: the output `{}` is the input `{}`; write the merge into a new folder",
+        .out.display(),
+        .input.display()
+    )]
+    OutputIsInput {
+        /// The output folder.
+        out: PathBuf,
+        /// The input it equals.
+        input: PathBuf,
+    },
+    /// The merge output is a non-empty folder that is not a sweep's.
+    #[error(
+        "merge: the output `{}` is not empty and holds no sweep (no `sweep.json`); write the \
+         merge into a new or empty folder",
+        .out.display()
+    )]
+    OutputNotEmpty {
+        /// The output folder.
+        out: PathBuf,
+    },
 }
 
 impl SweepError {

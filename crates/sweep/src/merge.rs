@@ -34,10 +34,42 @@ pub struct MergeReport {
 /// shard concerned (it resumes) and merge again.
 pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<MergeReport, SweepError> {
     let first_dir = dirs.first().ok_or(SweepError::NothingToMerge)?;
+    // the output must be none of the inputs (their rows would be overwritten while read), and
+    // an existing output folder must be empty or hold the same sweep (an earlier merge)
+    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    };
+    if let Some(input) = dirs.iter().find(|d| same(d, out_dir)) {
+        return Err(SweepError::OutputIsInput {
+            out: out_dir.to_path_buf(),
+            input: input.clone(),
+        });
+    }
+    let occupied = std::fs::read_dir(out_dir).is_ok_and(|mut e| e.next().is_some());
+    if occupied && !out_dir.join(crate::SPEC_FILE).exists() {
+        return Err(SweepError::OutputNotEmpty {
+            out: out_dir.to_path_buf(),
+        });
+    }
     let base = SweepSpec {
         shard: None,
         ..store::read_spec(first_dir)?
     };
+    if occupied {
+        let there = format!("in `{}`", out_dir.display());
+        if let Some(difference) = store::read_spec(out_dir)?.difference_labelled(
+            &base,
+            &there,
+            &format!("in `{}`", first_dir.display()),
+        ) {
+            return Err(SweepError::Mismatch {
+                path: out_dir.to_path_buf(),
+                difference,
+                hint: "the output folder holds another sweep: write the merge into a new folder",
+            });
+        }
+    }
     let mut rows: BTreeMap<usize, (csv::StringRecord, &Path)> = BTreeMap::new();
     let mut duplicates = 0;
     for dir in dirs {
@@ -72,6 +104,7 @@ pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<MergeReport, SweepError
     let total = base.grid.len();
     let missing: Vec<usize> = (0..total).filter(|i| !rows.contains_key(i)).collect();
     std::fs::create_dir_all(out_dir).map_err(|e| SweepError::io(out_dir, e))?;
+    let _lock = crate::DirLock::acquire(out_dir)?;
     let count = rows.len();
     store::write_results(
         &out_dir.join(RESULTS_FILE),

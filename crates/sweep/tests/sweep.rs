@@ -234,8 +234,23 @@ fn merge_reports_missing_points_and_accepts_identical_duplicates() {
     let report = merge(&[dirs[0].clone(), dirs[1].clone()], &out).unwrap();
     assert_eq!((report.rows, report.missing), (8, 4));
     assert_eq!(report.first_missing, vec![2, 5, 8, 11]);
-    let report = merge(&[dirs[0].clone(), out.clone(), dirs[2].clone()], &out).unwrap();
+    let again = tmp.path().join("merged-again");
+    let report = merge(&[dirs[0].clone(), out.clone(), dirs[2].clone()], &again).unwrap();
     assert_eq!((report.rows, report.duplicates, report.missing), (12, 4, 0));
+    // the output is never one of the inputs, and a foreign non-empty folder is refused
+    let err = merge(&[dirs[0].clone(), out.clone()], &out).unwrap_err();
+    assert!(matches!(err, SweepError::OutputIsInput { .. }), "{err}");
+    let foreign = tmp.path().join("foreign");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::write(foreign.join("notes.txt"), "mine").unwrap();
+    let err = merge(&[dirs[0].clone()], &foreign).unwrap_err();
+    assert!(matches!(err, SweepError::OutputNotEmpty { .. }), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(foreign.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    // an earlier merge of the same sweep may be merged over
+    merge(&[dirs[1].clone(), dirs[2].clone()], &again).unwrap();
 }
 
 #[test]

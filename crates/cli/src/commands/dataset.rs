@@ -11,11 +11,13 @@
 
 use anyhow::{Context, bail};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use nanopush_dataset::{DatasetSpec, Resume, stem};
-use rayon::prelude::*;
+use nanopush_sweep::SweepError;
+use nanopush_sweep::runner::{Indices, RunDir, RunOptions, RunSpec, Stop};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The spec file of a set folder.
 pub const SPEC_FILE: &str = "dataset.json";
@@ -70,8 +72,50 @@ fn trace_files(dir: &Path) -> anyhow::Result<Vec<String>> {
     Ok(names)
 }
 
-/// Checks that the run continues the set the folder holds (or that the folder holds none) and
-/// writes the run's spec there.
+/// The table of finished traces inside a set's folder (one row per trace, in completion order).
+pub const TABLE_FILE: &str = "traces.csv";
+
+/// One row of [`TABLE_FILE`]: the trace, its label, or why it failed.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct TraceRow {
+    index: u64,
+    /// The trace's CSV file, relative to the folder (empty when it failed).
+    trace: String,
+    /// Ground-truth label (empty when it failed).
+    label: Option<String>,
+    /// Why the trace failed (empty when it was written).
+    error: Option<String>,
+}
+
+/// The set's spec as the runner's folder description: the same set, or the same set with more
+/// traces, continues it ([`DatasetSpec::resume`]); anything else is a difference.
+struct SetSpec(DatasetSpec);
+
+impl RunSpec for SetSpec {
+    fn file_name(&self) -> &str {
+        SPEC_FILE
+    }
+
+    fn render(&self) -> Result<String, SweepError> {
+        serde_json::to_string_pretty(&self.0)
+            .map(|t| t + "\n")
+            .map_err(|e| SweepError::Io {
+                path: SPEC_FILE.into(),
+                source: std::io::Error::other(e),
+            })
+    }
+
+    fn difference(&self, stored: &str, path: &Path) -> Result<Option<String>, SweepError> {
+        let existing: DatasetSpec = serde_json::from_str(stored).map_err(|e| SweepError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(format!("not a dataset spec: {e}")),
+        })?;
+        Ok(self.0.resume(&existing).err().map(|m| m.to_string()))
+    }
+}
+
+/// Checks that the run continues the set the folder holds (or that the folder holds none);
+/// the runner writes the run's spec there.
 fn claim(dir: &Path, spec: &DatasetSpec) -> anyhow::Result<()> {
     let path = dir.join(SPEC_FILE);
     match read_spec(dir)? {
@@ -109,11 +153,11 @@ fn claim(dir: &Path, spec: &DatasetSpec) -> anyhow::Result<()> {
             }
         }
     }
-    nanopush_io::write_json(spec, &path)?;
     Ok(())
 }
 
-fn write_trace(dir: &Path, seed: u64, i: usize, rotation: bool) -> anyhow::Result<()> {
+/// Generates trace `i` and writes its CSV and JSON record; returns its row.
+fn write_trace(dir: &Path, seed: u64, i: usize, rotation: bool) -> anyhow::Result<TraceRow> {
     let (record, trace) =
         nanopush_dataset::generate(nanopush_sweep::point_seed(seed, i), i, rotation)?;
     let write = || -> anyhow::Result<()> {
@@ -121,49 +165,69 @@ fn write_trace(dir: &Path, seed: u64, i: usize, rotation: bool) -> anyhow::Resul
         nanopush_io::write_json(&record, dir.join(format!("{}.json", stem(i))))?;
         Ok(())
     };
-    write().with_context(|| format!("trace {i}"))
+    write().with_context(|| format!("trace {i}"))?;
+    Ok(TraceRow {
+        index: i as u64,
+        trace: record.trace,
+        label: Some(record.label),
+        error: None,
+    })
 }
 
-/// Runs `nanopush dataset`.
+/// The row of a trace that failed with `message`.
+fn failed_row(i: u64, message: String) -> TraceRow {
+    TraceRow {
+        index: i,
+        trace: String::new(),
+        label: None,
+        error: Some(message),
+    }
+}
+
+/// Runs `nanopush dataset` on the runner of `nanopush-sweep`: the folder is locked, the traces
+/// are generated in parallel and each finished one is a row of [`TABLE_FILE`], so a killed or
+/// interrupted run resumes where it stopped.
 pub fn run(args: &DatasetArgs) -> anyhow::Result<ExitCode> {
+    let work = Indices::all(args.n as u64)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let spec = DatasetSpec::new(args.seed, args.n, !args.no_rotation);
     claim(&args.out, &spec)?;
-    let todo: Vec<usize> = (0..args.n)
-        .filter(|i| !args.out.join(format!("{}.json", stem(*i))).exists())
-        .collect();
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(args.n as u64)
-    };
-    if let Ok(style) =
-        ProgressStyle::with_template("[{wide_bar}] {pos}/{len} {elapsed_precise} ETA {eta_precise}")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_position((args.n - todo.len()) as u64);
-    let failures: Vec<String> = todo
-        .par_iter()
-        .filter_map(|&i| {
-            let r = write_trace(&args.out, args.seed, i, spec.rotation);
-            bar.inc(1);
-            r.err().map(|e| format!("{e:#}"))
-        })
-        .collect();
-    bar.finish_and_clear();
-    for f in &failures {
-        eprintln!("error: {f}");
-    }
+    let header = ["index", "trace", "label", "error"]
+        .map(String::from)
+        .to_vec();
+    let mut table = RunDir::<TraceRow>::open(&args.out, TABLE_FILE, header, &SetSpec(spec))?;
+    let failed = AtomicU64::new(0);
+    let report = table.run(
+        &work,
+        &RunOptions {
+            progress: !args.quiet,
+            stop: Stop::CtrlC,
+        },
+        |i| {
+            write_trace(&args.out, args.seed, i as usize, spec.rotation).unwrap_or_else(|e| {
+                failed.fetch_add(1, Ordering::Relaxed);
+                eprintln!("error: {e:#}");
+                failed_row(i, format!("{e:#}"))
+            })
+        },
+        |i, message| {
+            failed.fetch_add(1, Ordering::Relaxed);
+            failed_row(i, message)
+        },
+    )?;
+    let failed = failed.into_inner();
     println!(
         "wrote {} traces to {} ({} resumed, {} failed)",
-        todo.len() - failures.len(),
+        report.done - failed,
         args.out.display(),
-        args.n - todo.len(),
-        failures.len()
+        report.skipped,
+        failed
     );
-    Ok(if failures.is_empty() {
+    Ok(if report.interrupted {
+        eprintln!("interrupted: re-run the same command to finish the set");
+        ExitCode::from(130)
+    } else if failed == 0 {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

@@ -174,10 +174,7 @@ pub fn run(args: &ImageArgs) -> anyhow::Result<ExitCode> {
                 "scan_time_s": res.scan_time_s,
                 "pixels": request.pixels,
                 "size_m": request.size,
-                "particles_in_field": super::counted(
-                res.truth.particles.iter().filter(|p| p.in_field).count(),
-                "particle",
-            ),
+                "particles_in_field": res.truth.particles.iter().filter(|p| p.in_field).count(),
                 "forces": f,
                 "setpoint_safe": !f.setpoint_moves,
             }))?
