@@ -933,7 +933,13 @@ impl Raster<'_> {
     /// [`Self::assumed_start`]; then, in row order, every line whose predecessor did not end
     /// in that state is scanned again from the carried state ([`Self::rescan`]). Returns the
     /// lines, the number of lines and of dwells scanned again.
-    fn scan_lines(&self, rows: usize, serial: bool) -> (Vec<LineRun>, u64, u64) {
+    /// `progress(n)` is called as each group of `n` lines is scanned (from the worker threads).
+    fn scan_lines(
+        &self,
+        rows: usize,
+        serial: bool,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> (Vec<LineRun>, u64, u64) {
         if serial && !self.direct {
             let mut out: Vec<LineRun> = Vec::with_capacity(rows);
             for i in 0..rows {
@@ -941,6 +947,7 @@ impl Raster<'_> {
                     .last()
                     .map_or_else(|| self.assumed_start(0), |l| l.state);
                 out.extend(self.scan_group(&[(i, start)]));
+                progress(1);
             }
             return (out, 0, 0);
         }
@@ -950,7 +957,9 @@ impl Raster<'_> {
                 let starts: Vec<(usize, Carry)> = (g * LANES..((g + 1) * LANES).min(rows))
                     .map(|i| (i, self.assumed_start(i)))
                     .collect();
-                self.scan_group(&starts)
+                let group = self.scan_group(&starts);
+                progress(starts.len());
+                group
             })
             .collect();
         if self.direct {
@@ -1094,7 +1103,21 @@ pub fn scan_with(
     lookup: &AmplitudeLookup,
     seed: u64,
 ) -> Result<ScanResult, ScanError> {
-    scan_lines_with(setup, sample, request, lookup, seed, false)
+    scan_lines_with(setup, sample, request, lookup, seed, false, &|_| {})
+}
+
+/// [`scan_with`] that reports progress: `progress(n)` is called, possibly from several
+/// threads, each time `n` more of the `request.pixels[1]` lines are scanned (a line re-scanned
+/// from the carried z state is not counted again).
+pub fn scan_with_progress(
+    setup: &Setup,
+    sample: &Sample,
+    request: &ScanRequest,
+    lookup: &AmplitudeLookup,
+    seed: u64,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<ScanResult, ScanError> {
+    scan_lines_with(setup, sample, request, lookup, seed, false, progress)
 }
 
 /// [`scan_with`]; `serial` scans the lines one after the other, each from the state the
@@ -1107,6 +1130,7 @@ fn scan_lines_with(
     lookup: &AmplitudeLookup,
     seed: u64,
     serial: bool,
+    progress: &(dyn Fn(usize) + Sync),
 ) -> Result<ScanResult, ScanError> {
     let im = &setup.imaging;
     if !(im.feedback_period > 0.0 && im.feedback_period.is_finite()) {
@@ -1223,7 +1247,7 @@ fn scan_lines_with(
         height_noise: Normal::new(0.0, im.height_noise).ok(),
         line_noise: Normal::new(0.0, im.line_noise).ok(),
     };
-    let (lines, again, again_dwells) = raster.scan_lines(ny, serial);
+    let (lines, again, again_dwells) = raster.scan_lines(ny, serial, progress);
     let line_time = raster.line_time;
 
     let mut stats = ScanStats {

@@ -138,7 +138,18 @@ pub fn run(args: &ImageArgs) -> anyhow::Result<ExitCode> {
     let (bar, mut progress) = super::approach::curve_progress();
     let lookup = scan::AmplitudeLookup::from_setup_with_progress(&setup, &mut progress);
     bar.finish_and_clear();
-    let res = scan::scan_with(&setup, &sample, &request, &lookup?, seed)?;
+    let lookup = lookup?;
+    let lines = indicatif::ProgressBar::new(request.pixels[1] as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "scanning [{wide_bar}] {pos}/{len} lines {elapsed_precise} ETA {eta_precise}",
+    ) {
+        lines.set_style(style.progress_chars("=> "));
+    }
+    let res = scan::scan_with_progress(&setup, &sample, &request, &lookup, seed, &|n| {
+        lines.inc(n as u64)
+    });
+    lines.finish_and_clear();
+    let res = res?;
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create `{}`", dir.display()))?;

@@ -80,8 +80,14 @@ fn parallel_lockstep_lines_equal_the_serial_raster() {
         pixels: [30, 30],
         dwell: 2e-3,
     };
-    let par = scan_lines_with(&setup, &sample, &request, &lookup, 3, false).expect("scan");
-    let ser = scan_lines_with(&setup, &sample, &request, &lookup, 3, true).expect("scan");
+    let counted = std::sync::atomic::AtomicUsize::new(0);
+    let count = |n: usize| {
+        counted.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+    };
+    let par = scan_lines_with(&setup, &sample, &request, &lookup, 3, false, &count).expect("scan");
+    // every line is reported once
+    assert_eq!(counted.into_inner(), request.pixels[1]);
+    let ser = scan_lines_with(&setup, &sample, &request, &lookup, 3, true, &|_| {}).expect("scan");
     assert!(par.stats.rescanned_lines > 0, "{:?}", par.stats);
     assert!(
         par.stats.rescanned_dwells < par.stats.rescanned_lines * 2 * 30,
