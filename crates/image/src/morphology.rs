@@ -18,7 +18,7 @@ use crate::tip::{Kernel, Tip};
 /// - The map spans `xreal × yreal` m with `xres × yres` pixels, corner at the origin.
 ///
 /// Valid for spheres that do not interpenetrate the substrate (R_k > 0); other entries are
-/// ignored. MODEL.md §9.3 [std].
+/// ignored. MODEL.md §9.3 \[std\].
 pub fn true_surface(
     xres: usize,
     yres: usize,

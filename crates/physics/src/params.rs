@@ -30,7 +30,7 @@ pub struct Setup {
     pub stage: StageParams,
     /// The push.
     pub push: PushParams,
-    /// Model options (the MODEL.md `[choice]` items).
+    /// Model options (the MODEL.md `\[choice\]` items).
     pub model: ModelOptions,
     /// Dynamic simulation settings.
     pub simulation: SimulationParams,
@@ -208,7 +208,7 @@ pub struct StageParams {
     pub loop_mode: StageLoop,
     /// Sensor resolution q of the lateral (x, y) axes, m (10 nm, the seed's stage).
     pub resolution: f64,
-    /// Sensor resolution q_z of the z axis, m (0.1 nm, [choice]: a capacitive z sensor; with
+    /// Sensor resolution q_z of the z axis, m (0.1 nm, \[choice\]: a capacitive z sensor; with
     /// q_z = 10 nm a 16.9 N/m lever would see 169 nN force steps).
     pub z_resolution: f64,
     /// What the resolution q (and q_z) means (MODEL.md §4.3): `quantised` (the sensor reads
@@ -263,7 +263,7 @@ pub struct PushParams {
     pub height: f64,
 }
 
-/// Model options: every `[choice]` of MODEL.md that is not specific to one section.
+/// Model options: every `\[choice\]` of MODEL.md that is not specific to one section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ModelOptions {
@@ -464,14 +464,14 @@ pub struct ControllerParams {
     pub travel_margin: f64,
     /// Longest instrument time of a whole task, s (3600).
     pub max_time: f64,
-    /// Largest z change of controller II's law per control interval, m (0.5 nm, [choice]).
+    /// Largest z change of controller II's law per control interval, m (0.5 nm, \[choice\]).
     /// The lever answers a z step at once with the opposite sign of the steady-sliding gain
     /// (≈ −k while the particle sticks between stage steps, vs ≈ +0.2 N/m sliding), so a
     /// larger step (MODEL.md §8.2's ±Δs = 10 nm) makes the law limit-cycle.
     pub force_step_limit: f64,
     /// Final-error tolerance of a successful push, m (30 nm, the seed's accuracy).
     pub success_tolerance: f64,
-    /// Aim of the retry loop, m (10 nm, [choice]): the task keeps re-pushing while the imaged
+    /// Aim of the retry loop, m (10 nm, \[choice\]): the task keeps re-pushing while the imaged
     /// error exceeds it (and retries remain), instead of stopping inside `success_tolerance`.
     /// About the localisation limit of the image: 3σ of the cap-fit centre on the 50 nm pixel
     /// grid with 0.3 nm height noise plus the 0.1 nm/s drift over a 50 s frame (≈ 5 nm).

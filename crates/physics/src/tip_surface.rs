@@ -116,7 +116,7 @@ impl TipSurface {
     }
 
     /// van der Waals attraction of the apex F_sp(D; r), N (positive magnitude), held at its
-    /// value at z₀ for D < z₀ ([`vdw::sphere_plane`]).
+    /// value at z₀ for D < z₀ ([`vdw::sphere_plane()`]).
     ///
     /// Symbols: D surface separation `gap`, m; r apex radius, m; A_H Hamaker constant, J.
     /// Derjaguin form F = A_H·r/(6D²); exact form of Hamaker's sphere–plane integral.

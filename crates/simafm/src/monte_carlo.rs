@@ -1,6 +1,6 @@
 //! The Monte Carlo of the whole task (pure: rows and statistics, no files): one
 //! [`TrialRow`] per seeded trial ([`MonteCarlo::trial_row`], the trials of
-//! [`trial`](crate::harness::trial)) and their [`McSummary`].
+//! [`trial`]) and their [`McSummary`].
 //!
 //! **Honest statistics.** A trial whose particle is lost (no true final position: picked up,
 //! or a fault before the task could run) or that the final image could not locate has a
@@ -41,7 +41,7 @@ pub const TRIAL_COLUMNS: [&str; 11] = [
 pub struct TrialRow {
     /// Trial index (0-based).
     pub index: u64,
-    /// The task's seed (the third value of [`trial`](crate::harness::trial)).
+    /// The task's seed (the third value of [`trial`]).
     pub seed: u64,
     /// The task reported success.
     pub success: bool,

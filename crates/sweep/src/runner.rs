@@ -12,7 +12,7 @@
 //!   A last line without its newline (a kill while writing) is dropped and recomputed. The
 //!   folder's spec file must describe the same run ([`RunSpec`]); otherwise the run is refused
 //!   with the difference named.
-//! - **One writer.** The folder is locked for the run ([`DirLock`](crate::DirLock)); a second
+//! - **One writer.** The folder is locked for the run ([`DirLock`]); a second
 //!   writer is refused with the first one's pid.
 //! - **Stop.** [`Stop::CtrlC`] uses the one process-wide Ctrl-C / SIGTERM handler of nanopush
 //!   (first signal: no new item starts, the ones in flight finish and are written; second:

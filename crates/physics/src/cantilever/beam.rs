@@ -1,4 +1,4 @@
-//! Beam stiffnesses and point-mass dynamics of the apex (MODEL.md §3.1) [std].
+//! Beam stiffnesses and point-mass dynamics of the apex (MODEL.md §3.1) \[std\].
 //!
 //! Euler–Bernoulli cantilever of rectangular section with a rigid tip of height h, loaded at the
 //! apex; axial compliance is neglected. Every apex stiffness is k divided by a dimensionless
