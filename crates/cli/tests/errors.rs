@@ -30,3 +30,42 @@ fn tempfile_dir(name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+#[test]
+fn one_output_folder_holds_one_kind_of_run() {
+    let dir = tempfile_dir("kinds");
+    let run = dir.join("run");
+    let r = run.to_str().unwrap();
+    nanopush_ok(&["simulate", "--out", r]);
+    // the same command again refreshes it
+    nanopush_ok(&["simulate", "--out", r]);
+    // another kind of run is refused, naming what the folder holds, and writes nothing
+    let before = std::fs::read(run.join("summary.json")).unwrap();
+    let out = nanopush(&[
+        "sweep",
+        "--param",
+        "cantilever.tilt_deg=0,5",
+        "--out",
+        r,
+        "--no-progress",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("`simulate` output") && err.contains("--force"),
+        "{err}"
+    );
+    assert!(!run.join("results.csv").exists());
+    assert_eq!(std::fs::read(run.join("summary.json")).unwrap(), before);
+    // a folder of someone else's files is refused too
+    let theirs = dir.join("theirs");
+    std::fs::create_dir_all(&theirs).unwrap();
+    std::fs::write(theirs.join("notes.txt"), "keep me").unwrap();
+    let out = nanopush(&["simulate", "--out", theirs.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("notes.txt"));
+    // --force writes anyway
+    nanopush_ok(&["simulate", "--out", theirs.to_str().unwrap(), "--force"]);
+    assert!(theirs.join("summary.json").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

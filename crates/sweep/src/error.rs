@@ -186,6 +186,20 @@ pub enum SweepError {
         /// The requested count.
         count: u64,
     },
+    /// An output folder holds another kind of output, or files nanopush did not write.
+    #[error(
+        "`{}` holds {holds}; refusing to write a `{kind}` output over it: use another --out, or \
+         --force to write it anyway",
+        .dir.display()
+    )]
+    Occupied {
+        /// The folder.
+        dir: PathBuf,
+        /// The kind the caller wanted to write.
+        kind: String,
+        /// What the folder holds.
+        holds: String,
+    },
     /// `merge` was called without directories.
     #[error("merge: no sweep directories given")]
     NothingToMerge,

@@ -60,6 +60,7 @@ mod figures;
 mod grid;
 mod lock;
 mod merge;
+mod outdir;
 mod run;
 pub mod runner;
 mod store;
@@ -69,6 +70,7 @@ pub use figures::figures;
 pub use grid::{Grid, GridPoint, ParamRange, Shard, point_seed};
 pub use lock::{DirLock, LOCK_FILE};
 pub use merge::{MISSING_LISTED, MergeReport, merge};
+pub use outdir::{KIND_FILE, claim_output};
 pub use run::{SweepReport, run_sweep, run_sweep_until};
 pub use store::{
     RESULTS_FILE, ResultRow, SPEC_FILE, SPEC_FORMAT, STATUS_OK, SweepSpec, format_f64,

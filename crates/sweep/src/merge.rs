@@ -46,7 +46,12 @@ pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<MergeReport, SweepError
             input: input.clone(),
         });
     }
-    let occupied = std::fs::read_dir(out_dir).is_ok_and(|mut e| e.next().is_some());
+    let occupied = std::fs::read_dir(out_dir).is_ok_and(|entries| {
+        entries.filter_map(Result::ok).any(|e| {
+            let name = e.file_name();
+            name != crate::KIND_FILE && name != crate::LOCK_FILE
+        })
+    });
     if occupied && !out_dir.join(crate::SPEC_FILE).exists() {
         return Err(SweepError::OutputNotEmpty {
             out: out_dir.to_path_buf(),

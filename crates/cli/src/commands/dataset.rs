@@ -39,6 +39,9 @@ pub struct DatasetArgs {
     /// Leave rotation out (the planar behaviours only).
     #[arg(long)]
     pub no_rotation: bool,
+    /// Write into DIR even when it holds another kind of output or files nanopush did not write.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -192,6 +195,7 @@ pub fn run(args: &DatasetArgs) -> anyhow::Result<ExitCode> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let spec = DatasetSpec::new(args.seed, args.n, !args.no_rotation);
+    nanopush_sweep::claim_output(&args.out, "dataset", args.force)?;
     claim(&args.out, &spec)?;
     let header = ["index", "trace", "label", "error"]
         .map(String::from)

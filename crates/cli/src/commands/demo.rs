@@ -24,12 +24,15 @@ pub struct DemoArgs {
     /// Output folder.
     #[arg(long, default_value = "nanopush-demo")]
     pub out: PathBuf,
+    /// Write into DIR even when it holds another kind of output or files nanopush did not write.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs `nanopush demo`.
 pub fn run(args: &DemoArgs) -> anyhow::Result<ExitCode> {
     let scenario = args.scenario.load()?;
-    std::fs::create_dir_all(&args.out)?;
+    nanopush_sweep::claim_output(&args.out, "demo", args.force)?;
     let budget = ForceBudget::compute(&scenario);
     print!("{}", super::forces::table(&scenario, &budget));
     std::fs::write(
@@ -45,7 +48,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<ExitCode> {
     );
     println!("\nSimulated constant-height push of the default scenario:");
     let result = nanopush_sim::simulate(&scenario)?;
+    // the subfolders belong to the demo folder claimed above
     let dir = args.out.join("simulate");
+    nanopush_sweep::claim_output(&dir, "simulate", true)?;
     super::simulate::write_outputs(&result, &dir)?;
     super::simulate::print_summary(&result, &dir);
     println!("\nThe seed's experiment on the simulated AFM (image, detect, push, re-image):");
@@ -70,6 +75,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<ExitCode> {
         };
         let task = run_simulated_task(setup, &spec, setup.simulation.seed)?;
         let dir = args.out.join(name);
+        nanopush_sweep::claim_output(&dir, "push", true)?;
         super::push::write_task(setup, &spec, &task, &dir)?;
         println!("\n{name}:");
         super::push::print_task(&task, &dir);

@@ -108,6 +108,8 @@ fn run_one(def: &FigureDef, dir: &Path, progress: bool) -> anyhow::Result<()> {
         out: Some(dir.to_path_buf()),
         shard: None,
         no_progress: !progress,
+        // the figures' folders are this command's own (committed under docs/figures)
+        force: true,
     };
     run_grid_with(&run, Some(&def.scenario), Some(&def.title))?;
     Ok(())

@@ -17,11 +17,15 @@ pub struct SimulateArgs {
     /// Output folder: trace.csv, trace.npy (+ trace.npy.json), summary.json, trace.svg/.png.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Write into DIR even when it holds another kind of output or files nanopush did not write.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs `nanopush simulate`.
 pub fn run(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     let scenario = args.scenario.load()?;
+    nanopush_sweep::claim_output(&args.out, "simulate", args.force)?;
     let result = nanopush_sim::simulate(&scenario)?;
     write_outputs(&result, &args.out)?;
     print_summary(&result, &args.out);

@@ -30,6 +30,10 @@ pub enum SweepAction {
         /// Merged output folder.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        /// Write into DIR even when it holds another kind of output or files nanopush did not
+        /// write.
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -53,12 +57,15 @@ pub struct SweepRun {
     /// Hide the progress bar.
     #[arg(long)]
     pub no_progress: bool,
+    /// Write into DIR even when it holds another kind of output or files nanopush did not write.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs `nanopush sweep`.
 pub fn run(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     match &args.action {
-        Some(SweepAction::Merge { dirs, out }) => merge(dirs, out),
+        Some(SweepAction::Merge { dirs, out, force }) => merge(dirs, out, *force),
         None => run_grid_with(&args.run, None, None),
     }
 }
@@ -111,6 +118,7 @@ pub fn run_grid_with(
     if let Some(first) = spec.grid.point(0).as_ref() {
         point_scenario(&builder, first).map_err(anyhow::Error::msg)?;
     }
+    nanopush_sweep::claim_output(out, "sweep", run.force)?;
     let report = nanopush_sweep::run_sweep(&spec, out, !run.no_progress, |point| {
         let setup = point_scenario(&builder, point)?;
         nanopush_sim::study::point(&setup)
@@ -229,7 +237,10 @@ fn readable_axes(panel: &mut nanopush_plot::Panel) {
     }
 }
 
-fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<ExitCode> {
+fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> anyhow::Result<ExitCode> {
+    if dirs.iter().all(|d| d != out) {
+        nanopush_sweep::claim_output(out, "sweep", force)?;
+    }
     let report = nanopush_sweep::merge(dirs, out)?;
     println!(
         "merged {} rows of {} points ({} duplicates); {} missing",
