@@ -307,6 +307,161 @@ impl ApproachCurve {
     pub fn branch(&self, branch: Branch) -> impl Iterator<Item = &CurvePoint> {
         self.points.iter().filter(move |p| p.branch == branch)
     }
+
+    /// The curve as plain-data columns in file order (the `approach.csv` schema): one row per
+    /// point, approach then retract.
+    ///
+    /// | column | unit | what |
+    /// | --- | --- | --- |
+    /// | `separation_m` | m | rest separation d of the apex above the substrate |
+    /// | `branch` | – | `approach` or `retract` (label column) |
+    /// | `amplitude_m` | m | first-harmonic amplitude A |
+    /// | `phase_rad` | rad | phase lag φ of the deflection behind the drive |
+    /// | `peak_force_n` | N | peak repulsive tip–sample force over the lock-in window |
+    /// | `mean_force_n` | N | mean tip–sample force over the lock-in window (repulsive positive) |
+    pub fn columns(&self) -> Vec<Column> {
+        let col = |f: &dyn Fn(&CurvePoint) -> f64| self.points.iter().map(f).collect();
+        vec![
+            Column::f64(
+                "separation_m",
+                "m",
+                "rest separation d of the tip apex above the substrate",
+                col(&|p| p.separation),
+            ),
+            Column {
+                name: "branch",
+                unit: "",
+                description: "sweep direction",
+                values: ColumnValues::Label {
+                    codes: self
+                        .points
+                        .iter()
+                        .map(|p| u8::from(p.branch == Branch::Retract))
+                        .collect(),
+                    labels: vec![Branch::Approach.as_str(), Branch::Retract.as_str()],
+                },
+            },
+            Column::f64(
+                "amplitude_m",
+                "m",
+                "first-harmonic amplitude A",
+                col(&|p| p.amplitude),
+            ),
+            Column::f64(
+                "phase_rad",
+                "rad",
+                "phase lag of the deflection behind the drive (pi/2 free at resonance)",
+                col(&|p| p.phase),
+            ),
+            Column::f64(
+                "peak_force_n",
+                "N",
+                "peak repulsive tip-sample force over the lock-in window",
+                col(&|p| p.peak_force),
+            ),
+            Column::f64(
+                "mean_force_n",
+                "N",
+                "mean tip-sample force over the lock-in window (repulsive positive)",
+                col(&|p| p.mean_force),
+            ),
+        ]
+    }
+
+    /// The curve's summary beside its columns (the `approach.json` body): the landmarks of
+    /// `landmarks` (lengths m, forces N, slope dimensionless), the settling and lock-in cycles
+    /// per point and the solver work.
+    pub fn summary<'a>(&'a self, landmarks: &'a Landmarks) -> CurveSummary<'a> {
+        CurveSummary {
+            units: "SI: m, N, rad",
+            landmarks,
+            settle_cycles: self.settle_cycles,
+            lockin_cycles: self.lockin_cycles,
+            stats: &self.stats,
+        }
+    }
+}
+
+/// The summary of an amplitude–distance curve ([`ApproachCurve::summary`]), serialisable.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CurveSummary<'a> {
+    /// The unit convention of the numbers (text): SI, m, N, rad.
+    pub units: &'static str,
+    /// The landmarks of the approach branch (lengths m, forces N).
+    pub landmarks: &'a Landmarks,
+    /// Settling cycles per point (a count of drive periods).
+    pub settle_cycles: u32,
+    /// Lock-in cycles per point (a count of drive periods).
+    pub lockin_cycles: u32,
+    /// Solver work (counts).
+    pub stats: &'a TappingStats,
+}
+
+/// One column of a plain-data table, what a file writer turns into a CSV or NPY column
+/// without knowing the schema: the name (ending with the unit by convention), the unit, a
+/// description and the values. The tapping curve's [`ApproachCurve::columns`] and the
+/// simulated task's trace are built of these.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    /// Column name, the CSV header (`separation_m`, `t_s`, ...).
+    pub name: &'static str,
+    /// Unit of the values (`m`, `N`, `rad`, `s`); empty for labels and dimensionless numbers.
+    pub unit: &'static str,
+    /// What the column holds, for people.
+    pub description: &'static str,
+    /// The values, one per row.
+    pub values: ColumnValues,
+}
+
+/// The values of a [`Column`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum ColumnValues {
+    /// Numbers in the column's unit.
+    F64(Vec<f64>),
+    /// A categorical column: row `i` is `labels[codes[i] as usize]`.
+    Label {
+        /// One code per row, an index into `labels`.
+        codes: Vec<u8>,
+        /// The distinct label texts, in code order.
+        labels: Vec<&'static str>,
+    },
+}
+
+impl Column {
+    /// A numeric column of `values` in `unit`.
+    pub fn f64(
+        name: &'static str,
+        unit: &'static str,
+        description: &'static str,
+        values: Vec<f64>,
+    ) -> Self {
+        Self {
+            name,
+            unit,
+            description,
+            values: ColumnValues::F64(values),
+        }
+    }
+
+    /// The numbers of a numeric column; `None` for a label column.
+    pub fn as_f64(&self) -> Option<&[f64]> {
+        match &self.values {
+            ColumnValues::F64(v) => Some(v),
+            ColumnValues::Label { .. } => None,
+        }
+    }
+
+    /// The label text of each row of a label column; `None` for a numeric column or a code
+    /// without a label.
+    pub fn label_texts(&self) -> Option<Vec<&'static str>> {
+        match &self.values {
+            ColumnValues::F64(_) => None,
+            ColumnValues::Label { codes, labels } => codes
+                .iter()
+                .map(|&c| labels.get(usize::from(c)).copied())
+                .collect(),
+        }
+    }
 }
 
 /// Scaled model: nm, µs; accelerations in nm/µs².
@@ -992,5 +1147,92 @@ pub fn landmarks(curve: &ApproachCurve, setpoint_ratio: f64) -> Landmarks {
         setpoint_amplitude: a_sp,
         setpoint_separation: crossing.map(|c| c.0),
         setpoint_peak_force: crossing.map(|c| c.1),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(separation: f64, branch: Branch, amplitude: f64) -> CurvePoint {
+        CurvePoint {
+            separation,
+            branch,
+            amplitude,
+            phase: 1.0,
+            peak_force: 2e-9,
+            mean_force: -3e-10,
+        }
+    }
+
+    /// Three hand-made points: the columns carry them in order, the branch as its label.
+    #[test]
+    fn columns_hold_the_points_in_order() {
+        let curve = ApproachCurve {
+            free_amplitude: 20e-9,
+            settle_cycles: 40,
+            lockin_cycles: 8,
+            points: vec![
+                point(30e-9, Branch::Approach, 20e-9),
+                point(10e-9, Branch::Approach, 9e-9),
+                point(12e-9, Branch::Retract, 11e-9),
+            ],
+            stats: TappingStats {
+                steps: 7,
+                ..TappingStats::default()
+            },
+        };
+        let cols = curve.columns();
+        let names: Vec<(&str, &str)> = cols.iter().map(|c| (c.name, c.unit)).collect();
+        assert_eq!(
+            names,
+            [
+                ("separation_m", "m"),
+                ("branch", ""),
+                ("amplitude_m", "m"),
+                ("phase_rad", "rad"),
+                ("peak_force_n", "N"),
+                ("mean_force_n", "N")
+            ]
+        );
+        assert_eq!(cols[0].as_f64().unwrap(), [30e-9, 10e-9, 12e-9]);
+        assert_eq!(
+            cols[1].label_texts().unwrap(),
+            ["approach", "approach", "retract"]
+        );
+        assert!(cols[1].as_f64().is_none());
+        assert_eq!(cols[2].as_f64().unwrap(), [20e-9, 9e-9, 11e-9]);
+        assert_eq!(cols[3].as_f64().unwrap(), [1.0; 3]);
+        assert_eq!(cols[4].as_f64().unwrap(), [2e-9; 3]);
+        assert_eq!(cols[5].as_f64().unwrap(), [-3e-10; 3]);
+        let marks = Landmarks {
+            free_amplitude: 20e-9,
+            far_amplitude: 20e-9,
+            onset_separation: Some(10e-9),
+            slope: None,
+            sticking_separation: None,
+            setpoint_amplitude: 16e-9,
+            setpoint_separation: None,
+            setpoint_peak_force: None,
+        };
+        let s = curve.summary(&marks);
+        assert_eq!((s.settle_cycles, s.lockin_cycles), (40, 8));
+        assert_eq!(s.stats.steps, 7);
+        assert_eq!(s.landmarks.onset_separation, Some(10e-9));
+        assert_eq!(s.units, "SI: m, N, rad");
+    }
+
+    #[test]
+    fn a_code_without_a_label_has_no_texts() {
+        let c = Column {
+            name: "x",
+            unit: "",
+            description: "",
+            values: ColumnValues::Label {
+                codes: vec![0, 2],
+                labels: vec!["a", "b"],
+            },
+        };
+        assert!(c.label_texts().is_none());
     }
 }

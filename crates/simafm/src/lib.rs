@@ -5,6 +5,7 @@
 mod afm;
 pub mod harness;
 pub mod monte_carlo;
+pub mod report;
 pub mod tip_substrate;
 
 pub use afm::{ParticleEvent, SimulatedAfm, TruthSample};

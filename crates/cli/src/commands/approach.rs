@@ -5,7 +5,9 @@ use crate::scenario_args::ScenarioArgs;
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use nanopush_imaging::tapping::{self, ApproachCurve, Branch, Landmarks, TappingParams};
+use nanopush_imaging::tapping::{
+    self, ApproachCurve, Branch, Column, ColumnValues, Landmarks, TappingParams,
+};
 use nanopush_io::Table;
 use nanopush_plot::{Figure, Marker, Panel, Series, Style};
 use std::path::{Path, PathBuf};
@@ -75,63 +77,26 @@ pub fn run(args: &ApproachArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The curve as a table with unit-suffixed column names.
-pub fn curve_table(c: &ApproachCurve) -> Table {
-    let col = |f: &dyn Fn(&tapping::CurvePoint) -> f64| c.points.iter().map(f).collect();
+/// A table of a library's plain-data columns, for the writers of `nanopush-io`.
+pub fn table_of(columns: Vec<Column>) -> Table {
     let mut t = Table::new();
-    t.push_f64(
-        "separation_m",
-        "m",
-        "rest separation d of the tip apex above the substrate",
-        col(&|p| p.separation),
-    );
-    t.push_label(
-        "branch",
-        "sweep direction",
-        c.points
-            .iter()
-            .map(|p| u8::from(p.branch == Branch::Retract))
-            .collect(),
-        ["approach", "retract"],
-    );
-    t.push_f64(
-        "amplitude_m",
-        "m",
-        "first-harmonic amplitude A",
-        col(&|p| p.amplitude),
-    );
-    t.push_f64(
-        "phase_rad",
-        "rad",
-        "phase lag of the deflection behind the drive (pi/2 free at resonance)",
-        col(&|p| p.phase),
-    );
-    t.push_f64(
-        "peak_force_n",
-        "N",
-        "peak repulsive tip-sample force over the lock-in window",
-        col(&|p| p.peak_force),
-    );
-    t.push_f64(
-        "mean_force_n",
-        "N",
-        "mean tip-sample force over the lock-in window (repulsive positive)",
-        col(&|p| p.mean_force),
-    );
+    for c in columns {
+        match c.values {
+            ColumnValues::F64(v) => t.push_f64(c.name, c.unit, c.description, v),
+            ColumnValues::Label { codes, labels } => {
+                t.push_label(c.name, c.description, codes, labels)
+            }
+        };
+    }
     t
 }
 
 /// Writes approach.csv, approach.json and approach.svg/.png into `dir`.
 pub fn write_outputs(c: &ApproachCurve, marks: &Landmarks, dir: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    nanopush_io::write_csv(&curve_table(c), dir.join("approach.csv"))?;
-    let json = serde_json::json!({
-        "units": "SI: m, N, rad",
-        "landmarks": marks,
-        "settle_cycles": c.settle_cycles,
-        "lockin_cycles": c.lockin_cycles,
-        "stats": c.stats,
-    });
+    nanopush_io::write_csv(&table_of(c.columns()), dir.join("approach.csv"))?;
+    // through a JSON value: its object keys are sorted, so the file lists them alphabetically
+    let json = serde_json::to_value(c.summary(marks))?;
     nanopush_io::write_json(&json, dir.join("approach.json"))?;
     let fig = figure(c, marks);
     fig.save(&dir.join("approach.svg"))?;

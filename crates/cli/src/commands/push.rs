@@ -1,13 +1,11 @@
 //! `nanopush push`: the whole pushing task on the simulated AFM (image, detect, push with
 //! retries, re-image, verify), or its Monte Carlo over seeded trials.
 
+use super::approach::table_of;
 use crate::scenario_args::ScenarioArgs;
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use nanopush_controller::probe::Phase;
-use nanopush_controller::push::{ContactOutcome, PushEnd};
-use nanopush_controller::task::{Outcome, ParticleSelector, TaskReport};
-use nanopush_io::Table;
+use nanopush_controller::task::{ParticleSelector, TaskReport};
 use nanopush_physics::params::{Setup, Strategy};
 use nanopush_plot::{Figure, Panel, Series};
 use nanopush_simafm::harness::{SimTask, TaskSpec, run_simulated_task, trial};
@@ -15,8 +13,8 @@ use nanopush_simafm::monte_carlo::{
     McSummary, MonteCarlo, TRIAL_COLUMNS, TrialRow, fault_row, outcome_name, strategy_name,
     summarise,
 };
+use nanopush_simafm::report::{nm_or_lost, retries_text, task_files};
 use nanopush_sweep::runner::{Indices, RunDir, RunOptions, RunReport, Stop, TextSpec};
-use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -142,43 +140,6 @@ pub fn run(args: &PushArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
-/// `report.json`: the issue's keys (SI, units in the names) and the ground truth.
-#[derive(Serialize)]
-struct ReportJson<'a> {
-    success: bool,
-    outcome: Outcome,
-    final_error_m: f64,
-    true_final_error_m: f64,
-    retries: u32,
-    push_distance_m: f64,
-    stage_push_distance_m: f64,
-    max_normal_force_n: f64,
-    force_tracking_pp_n: Option<f64>,
-    /// Controller II's force reference F_ref, N (null for controller I).
-    force_reference_n: Option<f64>,
-    /// How `force_tracking_pp_n` is computed (text).
-    force_tracking_description: &'static str,
-    instrument_time_s: f64,
-    strategy: &'static str,
-    target_m: [f64; 2],
-    initial_particle_m: [f64; 3],
-    final_particle_m: Option<[f64; 3]>,
-    true_final_particle_m: Option<[f64; 2]>,
-    attempts: &'a [nanopush_controller::task::Attempt],
-    parks: &'a [nanopush_controller::park::Park],
-}
-
-/// The definition of `force_tracking_pp_n` written into `report.json`
-/// (`nanopush_controller::push::PushReport::tracking_pp_n`).
-const FORCE_TRACKING: &str = "controller II's force tracking error, N, peak-to-peak: in each \
-constant-force push, e_k = F_meas,k - F_ref over the control-tick samples (tared measured force, \
-10 ms apart) from the first sample after the shearing point E on the other side of F_ref (the \
-force first reaching F_ref; if it never crosses, the first sample within max(3 sigma_F, 1 nN) \
-of F_ref) to the last sample \
-of a tick that still advanced the path toward C (the push proper: not the stage's stop at C, nor \
-the N_loss samples of a contact-loss run); the value is max(e) - min(e), and the \
-task reports the largest over its pushes; null for controller I or when no push reached F_ref";
-
 /// Writes one task's outputs into `dir`: `report.json`, `report.md`, `trace.csv`, `force.svg`,
 /// `before.gwy/.png`, `after.gwy/.png`.
 pub fn write_task(
@@ -189,34 +150,14 @@ pub fn write_task(
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create `{}`", dir.display()))?;
     let r = &task.report;
-    let json = ReportJson {
-        success: r.success,
-        outcome: r.outcome,
-        final_error_m: r.final_error_m,
-        true_final_error_m: task.true_error_m,
-        retries: r.retries,
-        push_distance_m: r.push_distance_m,
-        stage_push_distance_m: r.stage_push_distance_m,
-        max_normal_force_n: r.max_normal_force_n,
-        force_tracking_pp_n: r.force_tracking_pp_n,
-        force_reference_n: r.force_reference_n,
-        force_tracking_description: FORCE_TRACKING,
-        instrument_time_s: r.instrument_time_s,
-        strategy: strategy_name(spec.strategy),
-        target_m: spec.target,
-        initial_particle_m: r.initial_particle_m,
-        final_particle_m: r.final_particle_m,
-        true_final_particle_m: task.true_final_m,
-        attempts: &r.attempts,
-        parks: &r.parks,
-    };
-    nanopush_io::write_json(&json, dir.join("report.json"))?;
-    nanopush_io::write_csv(&trace_table(task), dir.join("trace.csv"))?;
+    let files = task_files(spec, task);
+    nanopush_io::write_json(&files.json, dir.join("report.json"))?;
+    nanopush_io::write_csv(&table_of(files.trace), dir.join("trace.csv"))?;
     force_figure(r).save(&dir.join("force.svg"))?;
     write_scan(&r.initial_scan, &dir.join("before"), "before the push")?;
     write_scan(&r.final_scan, &dir.join("after"), "after the push")?;
     let _ = setup;
-    std::fs::write(dir.join("report.md"), report_md(spec, task))?;
+    std::fs::write(dir.join("report.md"), files.markdown)?;
     Ok(())
 }
 
@@ -243,106 +184,6 @@ fn write_scan(scan: &nanopush_instrument::Scan, stem: &Path, what: &str) -> anyh
     Ok(())
 }
 
-/// The controller phases with their labels in `trace.csv`.
-const PHASES: [(Phase, &str); 5] = [
-    (Phase::Tare, "tare"),
-    (Phase::Approach, "approach"),
-    (Phase::Travel, "travel"),
-    (Phase::ContactSearch, "contact_search"),
-    (Phase::Push, "push"),
-];
-
-/// The controller's trace (one row per control tick) with the ground truth beside it.
-fn trace_table(task: &SimTask) -> Table {
-    let tr = &task.report.trace;
-    let col = |f: &dyn Fn(&nanopush_controller::probe::Sample) -> f64| {
-        tr.iter().map(f).collect::<Vec<f64>>()
-    };
-    let mut t = Table::new();
-    t.push_f64("t_s", "s", "instrument time", col(&|s| s.t_s));
-    for (i, a) in ["x", "y", "z"].iter().enumerate() {
-        t.push_f64(
-            format!("stage_{a}_m"),
-            "m",
-            format!("measured stage {a}"),
-            col(&|s| s.stage_m[i]),
-        );
-    }
-    for (i, a) in ["x", "y", "z"].iter().enumerate() {
-        t.push_f64(
-            format!("setpoint_{a}_m"),
-            "m",
-            format!("stage set-point {a}"),
-            col(&|s| s.setpoint_m[i]),
-        );
-    }
-    t.push_f64("force_n", "N", "tared measured force", col(&|s| s.force_n));
-    t.push_label(
-        "phase",
-        "what the controller was doing",
-        tr.iter()
-            .map(|s| PHASES.iter().position(|(p, _)| *p == s.phase).unwrap_or(0) as u8)
-            .collect(),
-        PHASES.iter().map(|(_, name)| *name),
-    );
-    // ground truth at the same instrument times: the pushed particle's true centre (carried
-    // between the ticks where the tip touches it) and the simulator's motion mode
-    let idx = task.particle;
-    let mut centre = idx
-        .and_then(|i| {
-            task.scans
-                .first()?
-                .truth
-                .particles
-                .iter()
-                .find(|p| p.index == i)
-        })
-        .map_or([f64::NAN; 2], |p| p.position);
-    let mut k = 0;
-    let mut xs = Vec::with_capacity(tr.len());
-    let mut ys = Vec::with_capacity(tr.len());
-    let mut modes = Vec::with_capacity(tr.len());
-    for s in tr {
-        let mut mode = nanopush_sim::Mode::Free;
-        while k < task.truth.len() && task.truth[k].t <= s.t_s + 1e-12 {
-            let g = &task.truth[k];
-            if g.particle.is_some() && g.particle == idx {
-                centre = [g.particle_position[0], g.particle_position[1]];
-            }
-            mode = if g.particle == idx {
-                g.mode
-            } else {
-                nanopush_sim::Mode::Free
-            };
-            k += 1;
-        }
-        xs.push(centre[0]);
-        ys.push(centre[1]);
-        modes.push(mode.code());
-    }
-    if xs.iter().chain(&ys).all(|v| v.is_finite()) {
-        t.push_f64(
-            "true_particle_x_m",
-            "m",
-            "true centre x of the pushed particle (simulator, substrate frame: stage + drift)",
-            xs,
-        );
-        t.push_f64(
-            "true_particle_y_m",
-            "m",
-            "true centre y of the pushed particle (simulator, substrate frame: stage + drift)",
-            ys,
-        );
-    }
-    t.push_label(
-        "true_mode",
-        "simulator motion mode of the pushed particle",
-        modes,
-        nanopush_sim::Mode::ALL.iter().map(|m| m.as_str()),
-    );
-    t
-}
-
 fn force_figure(r: &TaskReport) -> Figure {
     let pts = |f: &dyn Fn(&nanopush_controller::probe::Sample) -> f64| {
         r.trace.iter().map(|s| (s.t_s, f(s))).collect::<Vec<_>>()
@@ -363,132 +204,6 @@ fn force_figure(r: &TaskReport) -> Figure {
         panels: vec![force, pos],
         width: 1000,
         panel_height: 380,
-    }
-}
-
-fn report_md(spec: &TaskSpec, task: &SimTask) -> String {
-    let r = &task.report;
-    let nm = nm_or_lost;
-    let mut s = String::new();
-    s.push_str("# nanopush pushing task\n\n");
-    s.push_str(&format!(
-        "- outcome: **{}** (success: {})\n- strategy: {}\n- target: ({:.4}, {:.4}) µm\n",
-        outcome_name(r.outcome),
-        r.success,
-        strategy_name(spec.strategy),
-        spec.target[0] * 1e6,
-        spec.target[1] * 1e6
-    ));
-    s.push_str(&format!(
-        "- final error (image): {}; true final error (simulator): {}\n",
-        nm(r.final_error_m),
-        nm(task.true_error_m)
-    ));
-    s.push_str(&format!(
-        "- retries: {}; particle moved {} (image), stage push travel {}\n",
-        r.retries,
-        nm(r.push_distance_m),
-        nm(r.stage_push_distance_m)
-    ));
-    s.push_str(&format!(
-        "- largest normal force: {:.1} nN; force tracking (peak-to-peak): {}\n",
-        r.max_normal_force_n * 1e9,
-        match (r.force_tracking_pp_n, spec.strategy) {
-            (Some(v), _) => format!(
-                "{:.1} nN (F_ref {:.1} nN)",
-                v * 1e9,
-                r.force_reference_n.unwrap_or(f64::NAN) * 1e9
-            ),
-            (None, Strategy::Height) => "n/a (constant height)".to_string(),
-            (None, Strategy::Force) => "not measured (F_ref never reached)".to_string(),
-        }
-    ));
-    s.push_str(&format!(
-        "- instrument time: {:.1} s (what the task would take on the instrument)\n\n",
-        r.instrument_time_s
-    ));
-    s.push_str(
-        "## Images\n\nBefore | After\n---|---\n![before](before.png) | ![after](after.png)\n\n",
-    );
-    s.push_str("## Force trace\n\n![force](force.svg)\n\n");
-    s.push_str(
-        "## Attempts\n\nP: the particle centre the push was planned on; A: the approach point; \
-         B: the contact point (stage x, y, µm); travel: stage travel after the shearing point E.\n\n\
-         | # | P (µm) | A (µm) | pushing height z (µm) | contact B | push end | travel (nm) | max force (nN) |\n\
-         |---|---|---|---|---|---|---|---|\n",
-    );
-    for (i, a) in r.attempts.iter().enumerate() {
-        let um = |p: [f64; 2]| format!("({:.4}, {:.4})", p[0] * 1e6, p[1] * 1e6);
-        let contact = match a.contact {
-            ContactOutcome::Contact { b_m, force_n, .. } => {
-                format!("{} at {:.1} nN", um(b_m), force_n * 1e9)
-            }
-            ContactOutcome::NoContact { travel_m } => {
-                format!("none within {:.0} nm", travel_m * 1e9)
-            }
-        };
-        let (end, travel, force) = match &a.push {
-            None => ("-".to_string(), "-".to_string(), "-".to_string()),
-            Some(p) => (
-                push_end_text(&p.end),
-                format!("{:.0}", p.travel_after_shear_m * 1e9),
-                format!("{:.1}", p.max_force_n * 1e9),
-            ),
-        };
-        s.push_str(&format!(
-            "| {} | {} | {} | {:.4} | {} | {} | {} | {} |\n",
-            i,
-            um(a.particle_m),
-            um(a.start_m),
-            a.push_z_m * 1e6,
-            contact,
-            end,
-            travel,
-            force
-        ));
-    }
-    s
-}
-
-/// How a push ended, for people.
-fn push_end_text(end: &PushEnd) -> String {
-    match *end {
-        PushEnd::Completed => "completed".to_string(),
-        PushEnd::ContactLost { d_m, slipped_off } => format!(
-            "contact lost at D ({:.4}, {:.4}) µm{}",
-            d_m[0] * 1e6,
-            d_m[1] * 1e6,
-            if slipped_off { ", tip slipped off" } else { "" }
-        ),
-        PushEnd::ForceLimit { value_n, limit_n } => format!(
-            "force limit: {:.1} nN > {:.1} nN",
-            value_n * 1e9,
-            limit_n * 1e9
-        ),
-        PushEnd::TravelLimit { travel_m, limit_m } => format!(
-            "travel limit: {:.0} nm > {:.0} nm",
-            travel_m * 1e9,
-            limit_m * 1e9
-        ),
-        PushEnd::TimeLimit { t_s } => format!("time limit at {t_s:.1} s"),
-    }
-}
-
-/// "1 retry" / "N retries".
-fn retries_text(n: u32) -> String {
-    if n == 1 {
-        "1 retry".to_string()
-    } else {
-        format!("{n} retries")
-    }
-}
-
-/// A length in nm with one decimal, or "not found" for NaN (a particle lost from the image).
-fn nm_or_lost(v: f64) -> String {
-    if v.is_finite() {
-        format!("{:.1} nm", v * 1e9)
-    } else {
-        "not found".to_string()
     }
 }
 
