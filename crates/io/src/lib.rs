@@ -17,6 +17,8 @@
 //!   beside a CSV file.
 //! - Push traces ([`trace`]): the `trace.csv` / `trace.npy` schema (names, units, order, the
 //!   mode labels) and [`PushTrace`], its plain-data form with the writer and the reader.
+//! - Force traces ([`force_trace`]): [`ForceTrace`] (position, force, time in SI) read from a
+//!   `trace.csv` or from any delimited text by the `POS,FORCE[,TIME]` column rule.
 //! - JSON: [`write_json`] for any `Serialize` value (pretty, trailing newline).
 //! - Gwyddion images ([`gwy`]): native `.gwy` files ([`read_gwy`] reads the new `GWYP` and old
 //!   `GWYO` formats, [`write_gwy`] writes `GWYP`) and Simple Field `.gsf` files ([`read_gsf`],
@@ -30,6 +32,7 @@
 mod atomic;
 mod delimited;
 mod error;
+pub mod force_trace;
 pub mod gwy;
 mod height_map;
 mod json;
@@ -39,6 +42,7 @@ pub mod trace;
 
 pub use delimited::{CsvSpec, read_csv, read_csv_header, read_csv_reader, write_csv};
 pub use error::{ColumnProblem, CsvProblem, IoError, Location};
+pub use force_trace::{ForceTrace, ForceTraceError};
 pub use gwy::{Channel, DataField, GwyError, GwyFile, read_gsf, read_gwy, write_gsf, write_gwy};
 pub use height_map::{read_height_maps, write_height_maps};
 pub use json::{ColumnDoc, ColumnsDoc, write_columns_json, write_json};

@@ -17,16 +17,19 @@
 //! - [`closure`]: forces at the substrate limit and the constant-height closure G(θ) = 0;
 //! - [`tip`]: the tip friction rule `model.steady_tip` and the stick phase of §6.2;
 //! - [`shearing`]: the shearing point E and the base travel from first touch B (§6.3);
-//! - [`steady`]: steady sliding (§6.5).
+//! - [`steady`]: steady sliding (§6.5);
+//! - [`report`]: both closed forms of a set-up in one serialisable [`SteadyReport`].
 
 pub mod closure;
 pub mod height;
+pub mod report;
 pub mod shearing;
 pub mod steady;
 pub mod tip;
 
 pub use closure::{ClosureState, LimitForces, limit_forces, solve_closure};
 pub use height::{initial_contact_angle, pushing_height};
+pub use report::SteadyReport;
 pub use shearing::{ShearingPoint, shearing_point, shearing_point_in};
 pub use steady::{SteadySliding, steady_sliding, steady_sliding_in};
 pub use tip::{StickPhase, TipFriction, stick_phase, tip_friction_ratio};

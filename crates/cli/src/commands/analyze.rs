@@ -5,7 +5,7 @@
 //! `force_measured_n` and `t_s` are used) or, with `--columns POS,FORCE[,TIME]`, any delimited
 //! text: each entry is a header name when the file has a header (each must exist) or a 0-based
 //! column number (with or without a header); units by `--position-unit`, `--force-unit`,
-//! `--time-unit`. Errors name the line and column: missing columns, text in a number, time that
+//! `--time-unit` (both read by `nanopush_io::ForceTrace`). Errors name the line and column: missing columns, text in a number, time that
 //! does not increase, an empty file. A trace the detectors cannot interpret (too few samples,
 //! a constant or non-monotonic position axis, non-finite values) is refused with the reason
 //! (`nanopush_analysis::check_trace`).
@@ -17,7 +17,8 @@ use nanopush_analysis::{
     Analysis, Behaviour, ClassifierParams, Confusion, DetectorParams, EventErrors, Landmark,
     Predictor, analyze, estimate_friction,
 };
-use nanopush_io::{CsvSpec, IoError, PushTrace, Table, trace};
+use nanopush_io::ForceTrace;
+use nanopush_io::force_trace::{FORCE_UNITS, POSITION_UNITS, TIME_UNITS, unit_factor};
 use nanopush_plot::{Figure, Marker, Panel, Series, Style};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
@@ -66,199 +67,14 @@ pub struct AnalyzeArgs {
     pub scenario: ScenarioArgs,
 }
 
-/// A trace read from a file: stage position (m), force (N), time (s, if given).
-pub struct Trace {
-    /// Stage position along the push, m.
-    pub position: Vec<f64>,
-    /// Measured force, N.
-    pub force: Vec<f64>,
-    /// Sampling interval from the time column (mean), s.
-    pub interval_s: Option<f64>,
-    /// Particle position of a simulator trace (ground truth), m.
-    pub particle: Option<Vec<f64>>,
-    /// The 1-based file line of each sample (for messages).
-    pub lines: Vec<u64>,
-}
-
-fn unit(name: &str, value: &str, allowed: &[(&str, f64)]) -> anyhow::Result<f64> {
-    allowed
-        .iter()
-        .find(|(u, _)| *u == value)
-        .map(|(_, f)| *f)
-        .with_context(|| {
-            format!(
-                "`--{name}` = `{value}`: unknown unit; allowed: {}",
-                allowed
-                    .iter()
-                    .map(|(u, _)| *u)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        })
-}
-
-fn column(table: &Table, name: &str) -> Vec<f64> {
-    table
-        .column(name)
-        .and_then(|c| c.as_f64())
-        .map(<[f64]>::to_vec)
-        .unwrap_or_default()
-}
-
-/// The mean sampling interval of a time column, s.
-fn interval(t: &[f64], scale: f64) -> Option<f64> {
-    (t.len() >= 2).then(|| scale * (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64)
-}
-
-/// Refuses a time column that does not increase, naming the line and the file's column.
-fn check_time(path: &Path, table: &Table, name: &str, file_column: usize) -> anyhow::Result<()> {
-    nanopush_io::check_monotonic(table, name).map_err(|e| match e {
-        IoError::NotIncreasing {
-            line: Some(line),
-            value,
-            previous,
-            ..
-        } => anyhow::anyhow!(
-            "{}: line {line}, column {file_column} (`{name}`): time must increase; {value:e} follows {previous:e}",
-            path.display()
-        ),
-        other => other.into(),
-    })
-}
-
-/// Reads the simulator's trace.csv.
-pub fn read_sim_trace(path: &Path) -> anyhow::Result<Trace> {
-    let (t, lines) = PushTrace::read_csv_with_lines(path)?;
-    let mut time = Table::new();
-    time.push_f64(trace::TIME, "s", "time", t.t_s.clone());
-    time.row_lines = Some(lines.clone());
-    let time_column = 1 + trace::COLUMNS
-        .iter()
-        .position(|c| c.name == trace::TIME)
-        .unwrap_or(0);
-    check_time(path, &time, trace::TIME, time_column)?;
-    Ok(Trace {
-        interval_s: interval(&t.t_s, 1.0),
-        position: t.stage_y_m,
-        force: t.force_measured_n,
-        particle: Some(t.particle_y_m),
-        lines,
-    })
-}
-
-/// Reads a generic delimited trace by the `--columns` rule: `columns` is `POS,FORCE[,TIME]`,
-/// each a header name (when the file has a header) or a 0-based column number; `scale` the
-/// SI factors of position, force and time.
-pub fn read_generic_trace(
-    path: &Path,
-    columns: &[String],
-    scale: (f64, f64, f64),
-) -> anyhow::Result<Trace> {
-    let given = columns.join(",");
-    if !(2..=3).contains(&columns.len()) {
-        bail!(
-            "`--columns` = `{given}`: give 2 or 3 entries, POS,FORCE or POS,FORCE,TIME (header names or 0-based column numbers)"
-        );
-    }
-    let number = |c: &str| {
-        (!c.is_empty() && c.bytes().all(|b| b.is_ascii_digit()))
-            .then(|| c.parse::<usize>().ok())
-            .flatten()
-    };
-    let once = |picked: &[(String, usize)]| -> anyhow::Result<()> {
-        for (k, (name, file_column)) in picked.iter().enumerate() {
-            if picked[..k].iter().any(|(_, c)| c == file_column) {
-                bail!(
-                    "`--columns` = `{given}`: column {file_column} (`{name}`) is named twice; position, force and time need their own columns"
-                );
-            }
-        }
-        Ok(())
-    };
-    let header = nanopush_io::read_csv_header(path, &CsvSpec::default())?;
-    // (table name, 0-based file column) of position, force, time
-    let (table, picked): (Table, Vec<(String, usize)>) = match &header {
-        Some(names) => {
-            let listed = names
-                .iter()
-                .enumerate()
-                .map(|(k, n)| format!("{k}: `{n}`"))
-                .collect::<Vec<_>>()
-                .join(", ");
-            let picked = columns
-                .iter()
-                .map(|c| match number(c) {
-                    Some(k) if k < names.len() => Ok((names[k].clone(), k)),
-                    Some(k) => Err(anyhow::anyhow!(
-                        "`--columns` entry `{k}`: {} has {} columns ({listed})",
-                        path.display(),
-                        names.len()
-                    )),
-                    None => names
-                        .iter()
-                        .position(|n| n == c)
-                        .map(|k| (c.clone(), k))
-                        .ok_or_else(|| {
-                            anyhow::anyhow!(
-                                "`--columns` entry `{c}`: the header of {} has no column named `{c}`; it has {listed} (give a name or a 0-based number)",
-                                path.display()
-                            )
-                        }),
-                })
-                .collect::<anyhow::Result<Vec<_>>>()?;
-            once(&picked)?;
-            let spec = CsvSpec {
-                columns: Some(picked.iter().map(|(n, _)| n.clone()).collect()),
-                has_header: Some(true),
-                ..CsvSpec::default()
-            };
-            (nanopush_io::read_csv(path, &spec)?, picked)
-        }
-        None => {
-            let spec = CsvSpec {
-                has_header: Some(false),
-                ..CsvSpec::default()
-            };
-            let table = nanopush_io::read_csv(path, &spec)?;
-            let width = table.columns.len();
-            let picked = columns
-                .iter()
-                .map(|c| match number(c) {
-                    Some(k) if k < width => Ok((format!("column_{}", k + 1), k)),
-                    Some(k) => Err(anyhow::anyhow!(
-                        "`--columns` entry `{k}`: {} has {width} columns (0 to {})",
-                        path.display(),
-                        width - 1
-                    )),
-                    None => Err(anyhow::anyhow!(
-                        "`--columns` entry `{c}` is a name, but {} has no header (its first row is numbers): give 0-based column numbers, e.g. `--columns 0,1`",
-                        path.display()
-                    )),
-                })
-                .collect::<anyhow::Result<Vec<_>>>()?;
-            once(&picked)?;
-            (table, picked)
-        }
-    };
-    let (sy, sf, st) = scale;
-    let scaled = |name: &str, s: f64| column(&table, name).into_iter().map(|v| v * s).collect();
-    let time = picked.get(2);
-    if let Some((name, file_column)) = time {
-        check_time(path, &table, name, file_column + 1)?;
-    }
-    Ok(Trace {
-        position: scaled(&picked[0].0, sy),
-        force: scaled(&picked[1].0, sf),
-        interval_s: time.and_then(|(name, _)| interval(&column(&table, name), st)),
-        particle: None,
-        lines: table.row_lines.clone().unwrap_or_default(),
-    })
-}
-
 /// The analysis of a trace read from `path`, or the reason it cannot be analysed (with the
 /// file line of the sample at fault).
-fn analyze_trace(path: &Path, trace: &Trace, params: ClassifierParams) -> anyhow::Result<Analysis> {
-    analyze(&trace.position, &trace.force, params).map_err(|e| {
+fn analyze_trace(
+    path: &Path,
+    trace: &ForceTrace,
+    params: ClassifierParams,
+) -> anyhow::Result<Analysis> {
+    analyze(&trace.position_m, &trace.force_n, params).map_err(|e| {
         let line = e
             .sample()
             .and_then(|k| trace.lines.get(k))
@@ -285,21 +101,13 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
         bail!("give a TRACE.csv or `--evaluate DIR`");
     };
     let scale = (
-        unit(
-            "position-unit",
-            &args.position_unit,
-            &[("m", 1.0), ("um", 1e-6), ("nm", 1e-9)],
-        )?,
-        unit(
-            "force-unit",
-            &args.force_unit,
-            &[("N", 1.0), ("uN", 1e-6), ("nN", 1e-9)],
-        )?,
-        unit("time-unit", &args.time_unit, &[("s", 1.0), ("ms", 1e-3)])?,
+        unit_factor("position-unit", &args.position_unit, POSITION_UNITS)?,
+        unit_factor("force-unit", &args.force_unit, FORCE_UNITS)?,
+        unit_factor("time-unit", &args.time_unit, TIME_UNITS)?,
     );
     let trace = match &args.columns {
-        Some(columns) => read_generic_trace(path, columns, scale)?,
-        None => read_sim_trace(path)?,
+        Some(columns) => ForceTrace::read_columns(path, columns, scale)?,
+        None => ForceTrace::read_sim(path)?,
     };
     let params = ClassifierParams {
         detector,
@@ -334,7 +142,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
                 "shearing": nanopush_analysis::events::CONFIRM_SAMPLES,
                 "contact_loss": args.loss_samples - 1,
             },
-            "sample_interval_s": trace.interval_s,
+            "sample_interval_s": trace.sample_interval_s,
             "baseline_n": a.events.baseline_n,
             "noise_sigma_n": a.events.noise_sigma_n,
             "features": a.features,
@@ -400,16 +208,16 @@ fn print_text(a: &Analysis, friction: Option<&nanopush_analysis::FrictionEstimat
     }
 }
 
-fn figure(trace: &Trace, a: &Analysis, predictor: Option<&Predictor>) -> Figure {
-    let y0 = trace.position.first().copied().unwrap_or(0.0);
+fn figure(trace: &ForceTrace, a: &Analysis, predictor: Option<&Predictor>) -> Figure {
+    let y0 = trace.position_m.first().copied().unwrap_or(0.0);
     let nm = |y: f64| (y - y0) * 1e9;
     let mut force = Panel::new("stage travel (nm)", "force (nN)");
     force.series.push(Series::line(
         "measured force F_meas",
         trace
-            .position
+            .position_m
             .iter()
-            .zip(&trace.force)
+            .zip(&trace.force_n)
             .map(|(&y, &f)| (nm(y), f * 1e9))
             .collect(),
     ));
@@ -425,26 +233,26 @@ fn figure(trace: &Trace, a: &Analysis, predictor: Option<&Predictor>) -> Figure 
         .collect();
     let mut panels = vec![force];
     if let (Some(p), Some(b)) = (predictor, e.contact) {
-        let end = e.contact_loss.map_or(trace.position.len(), |d| d.index);
+        let end = e.contact_loss.map_or(trace.position_m.len(), |d| d.index);
         let mut pos = Panel::new("stage travel (nm)", "particle position (nm)");
         pos.series.push(Series::line(
             "predicted particle centre",
             (b.index..end)
                 .filter_map(|k| {
                     p.estimate(
-                        trace.position[k],
-                        trace.force[k] - e.baseline_n,
+                        trace.position_m[k],
+                        trace.force_n[k] - e.baseline_n,
                         e.noise_sigma_n,
                     )
-                    .map(|s| (nm(trace.position[k]), nm(s.position_m)))
+                    .map(|s| (nm(trace.position_m[k]), nm(s.position_m)))
                 })
                 .collect(),
         ));
-        if let Some(truth) = &trace.particle {
+        if let Some(truth) = &trace.particle_m {
             let mut t = Series::line(
                 "particle centre (simulator)",
                 trace
-                    .position
+                    .position_m
                     .iter()
                     .zip(truth)
                     .map(|(&y, &p)| (nm(y), nm(p)))
@@ -511,7 +319,7 @@ fn evaluate(dir: &Path, detector: DetectorParams, as_json: bool) -> anyhow::Resu
         let truth = Behaviour::from_label(&record.label)
             .with_context(|| format!("{}: unknown label `{}`", path.display(), record.label))?;
         let trace_path = dir.join(&record.trace);
-        let trace = read_sim_trace(&trace_path)?;
+        let trace = ForceTrace::read_sim(&trace_path)?;
         let params = ClassifierParams {
             detector,
             particle_radius: record.particle_radius_m,

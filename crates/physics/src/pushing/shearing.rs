@@ -5,29 +5,44 @@ use super::closure::solve_closure;
 use super::{PushContext, frame};
 use crate::params::{Closure, Setup};
 use nalgebra::{Matrix2, Vector2};
+use serde::Serialize;
 
-/// The state at the shearing point E. All values SI.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The state at the shearing point E. All values SI; serialises with the unit in each key
+/// (`normal_force_n`, `stage_travel_m`, the angle in degrees as `contact_angle_deg`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ShearingPoint {
     /// Contact angle θ_E, rad.
+    #[serde(
+        rename = "contact_angle_deg",
+        serialize_with = "super::report::degrees"
+    )]
     pub contact_angle: f64,
     /// Tip normal force F_n,E, N.
+    #[serde(rename = "normal_force_n")]
     pub normal_force: f64,
     /// Tip friction on the particle f_t = λ·(F_n + F_ad,t), N.
+    #[serde(rename = "tip_friction_n")]
     pub tip_friction: f64,
     /// Horizontal push F_p,y = μ_s′·N_s, N.
+    #[serde(rename = "push_force_n")]
     pub push_force: f64,
     /// Vertical push F_p,z, N (substrate load L_s = −F_p,z).
+    #[serde(rename = "push_force_z_n")]
     pub push_force_z: f64,
     /// Substrate friction normal force N_s = F_ad,s − F_p,z, N.
+    #[serde(rename = "substrate_normal_force_n")]
     pub substrate_normal_force: f64,
     /// Base travel from the geometric first touch B to E, from the geometry, m.
+    #[serde(rename = "stage_travel_m")]
     pub stage_travel: f64,
     /// The seed's linear sticking offset Δ_st = F_n,E/(k_N·cosθ_E), m.
+    #[serde(rename = "stage_travel_linear_m")]
     pub stage_travel_linear: f64,
     /// Apex deflection δ_y, m.
+    #[serde(rename = "deflection_y_m")]
     pub deflection_y: f64,
     /// Apex deflection δ_z, m.
+    #[serde(rename = "deflection_z_m")]
     pub deflection_z: f64,
 }
 

@@ -3,38 +3,55 @@
 use super::PushContext;
 use super::closure::solve_closure;
 use crate::params::Setup;
+use serde::Serialize;
 
 /// Steady sliding of the particle pushed at constant height. All values SI.
 ///
 /// When `exists` is false (no admissible closure root: the tip climbs over the particle) every
-/// other field is 0, so the struct stays NaN-free for reports.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// other field is 0, so the struct stays NaN-free for reports. Serialises with the unit in
+/// each key (`normal_force_n`, `tip_lag_y_m`, the angle in degrees as `contact_angle_deg`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SteadySliding {
     /// Whether an admissible steady state exists.
     pub exists: bool,
     /// Contact angle θ_ss, rad.
+    #[serde(
+        rename = "contact_angle_deg",
+        serialize_with = "super::report::degrees"
+    )]
     pub contact_angle: f64,
     /// Tip normal force F_n, N.
+    #[serde(rename = "normal_force_n")]
     pub normal_force: f64,
     /// Tip friction on the particle f_t = λ·(F_n + F_ad,t), N.
+    #[serde(rename = "tip_friction_n")]
     pub tip_friction: f64,
     /// Substrate friction normal force N_s, N.
+    #[serde(rename = "substrate_normal_force_n")]
     pub substrate_normal_force: f64,
     /// Horizontal push F_p,y = μ_s·N_s, N.
+    #[serde(rename = "push_force_n")]
     pub push_force: f64,
     /// Vertical push F_p,z, N.
+    #[serde(rename = "push_force_z_n")]
     pub push_force_z: f64,
+    /// Tip lag −δ_y, m (positive when the tip trails the base).
+    #[serde(rename = "tip_lag_y_m")]
+    pub tip_lag_y: f64,
     /// Apex deflection δ_y, m.
+    #[serde(rename = "deflection_y_m")]
     pub deflection_y: f64,
     /// Apex deflection δ_z, m.
+    #[serde(rename = "deflection_z_m")]
     pub deflection_z: f64,
-    /// Tip lag −δ_y, m (positive when the tip trails the base).
-    pub tip_lag_y: f64,
     /// Measured force F_meas = k·δ_m with `model.sensor` (no offset, noise or drift), N.
+    #[serde(rename = "measured_force_n")]
     pub measured_force: f64,
     /// Particle centre ahead of the base, y_p − y_b = δ_y + (R + r − δ_t)·cosθ_ss, m.
+    #[serde(rename = "particle_offset_m")]
     pub particle_offset: f64,
     /// Particle deficit against a rigid follower, Δ_p = (R + r)·cosθ₀ − (y_p − y_b), m.
+    #[serde(rename = "particle_deficit_m")]
     pub particle_deficit: f64,
 }
 

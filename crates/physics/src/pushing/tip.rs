@@ -4,14 +4,18 @@
 use super::{PushContext, frame};
 use crate::params::{Setup, SteadyTip};
 use nalgebra::{Matrix2, Vector2};
+use serde::Serialize;
 
-/// The tip friction used by the closed forms.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The tip friction used by the closed forms. Serialises as `tip_friction_ratio` (λ) and
+/// `tip_slip` (s, or null).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TipFriction {
     /// λ = f_t/N_t, dimensionless, |λ| ≤ μ_t.
+    #[serde(rename = "tip_friction_ratio")]
     pub lambda: f64,
     /// The slip direction s (+1 up, −1 down) when the tip slips at its kinetic limit
     /// (λ = s·μ_t); `None` when λ is a sticking ratio (or given by `steady_tip = ratio`).
+    #[serde(rename = "tip_slip")]
     pub slip: Option<f64>,
 }
 
