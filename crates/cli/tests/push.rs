@@ -110,7 +110,15 @@ fn lost_trials_are_failures_with_infinite_errors_in_the_reported_summary() {
     let sc = scenario();
     let mut a = args(&sc, &d);
     a.extend(["--trials", "3", "--jitter", "2e-6"]);
-    let out = nanopush_ok(&a);
+    let out = nanopush(&a);
+    // faulted trials make the run exit 1, after writing every row and the summary
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("2 of 3 trials faulted"));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("success 33.3 %"), "{stdout}");
     assert!(stdout.contains("max n/a"), "{stdout}");

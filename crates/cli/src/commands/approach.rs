@@ -35,6 +35,9 @@ pub struct ApproachArgs {
     /// Output folder: approach.csv, approach.json, approach.svg/.png.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Write into DIR even when it holds another kind of output or files nanopush did not write.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// A progress bar for the points of an amplitude–distance curve (on stderr, hidden when it
@@ -56,6 +59,7 @@ pub fn curve_progress() -> (ProgressBar, impl FnMut(usize, usize)) {
 /// Runs `nanopush approach-curve`.
 pub fn run(args: &ApproachArgs) -> anyhow::Result<ExitCode> {
     let scenario = args.scenario.load()?;
+    nanopush_sweep::claim_output(&args.out, "approach-curve", args.force)?;
     let params = TappingParams {
         free_amplitude: args.amplitude_nm * 1e-9,
         grid_step: args.step_nm * 1e-9,

@@ -58,6 +58,9 @@ pub struct PushArgs {
     /// run with this --seed and --jitter, and write everything of it as for a single run.
     #[arg(long, value_name = "INDEX", conflicts_with = "trials")]
     pub trial: Option<u64>,
+    /// Write into DIR even when it holds another kind of output or files nanopush did not write.
+    #[arg(long)]
+    pub force: bool,
 }
 
 fn parse_pair(text: &str, what: &str) -> anyhow::Result<[f64; 2]> {
@@ -113,6 +116,14 @@ pub fn run(args: &PushArgs) -> anyhow::Result<ExitCode> {
     }
     // refuse a count beyond the runner's limit before any work
     Indices::all(args.trials).with_context(|| format!("--trials {}", args.trials))?;
+    // a single task and a Monte Carlo are different kinds of folder: one never mixes with the
+    // other's files (a report beside an old summary)
+    let kind = if args.trials > 1 {
+        "push-trials"
+    } else {
+        "push"
+    };
+    nanopush_sweep::claim_output(&args.out, kind, args.force)?;
     let single = |setup: &Setup, spec: &TaskSpec, seed: u64| -> anyhow::Result<ExitCode> {
         let task = run_simulated_task(setup, spec, seed)?;
         write_task(setup, spec, &task, &args.out)?;
@@ -135,6 +146,14 @@ pub fn run(args: &PushArgs) -> anyhow::Result<ExitCode> {
     print_summary(&summary, &args.out);
     Ok(if report.interrupted {
         ExitCode::from(130)
+    } else if summary.fault_trials > 0 {
+        // a fault is the set-up's failure (e.g. a jitter that leaves the stage range), not a
+        // result of the controller: say so in the exit status
+        eprintln!(
+            "{} of {} trials faulted (outcome `fault`, messages above): check the set-up",
+            summary.fault_trials, summary.trials
+        );
+        ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
     })
