@@ -69,3 +69,32 @@ fn one_output_folder_holds_one_kind_of_run() {
     assert!(theirs.join("summary.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn image_replaces_its_own_file_but_not_a_foreign_one() {
+    let dir = tempfile_dir("image-overwrite");
+    let theirs = dir.join("theirs.gwy");
+    std::fs::write(&theirs, b"a file someone else made").unwrap();
+    let out = nanopush(&[
+        "image",
+        "--set",
+        "imaging.model=direct",
+        "--out",
+        theirs.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read(&theirs).unwrap(), b"a file someone else made");
+    let ours = dir.join("ours.gwy");
+    for _ in 0..2 {
+        nanopush_ok(&[
+            "image",
+            "--set",
+            "imaging.model=direct",
+            "--out",
+            ours.to_str().unwrap(),
+        ]);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -28,6 +28,10 @@ pub struct ImageArgs {
     /// Print the summary as one JSON object (SI units).
     #[arg(long)]
     pub json: bool,
+    /// Overwrite FILE even when it is not an image nanopush wrote (one without its
+    /// `<out>.truth.json`).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// The truth sidecar: what was imaged, how, and where the particles really are.
@@ -132,6 +136,15 @@ fn write_image(path: &Path, res: &ScanResult, seed: u64) -> anyhow::Result<()> {
 /// Runs `nanopush image`.
 pub fn run(args: &ImageArgs) -> anyhow::Result<ExitCode> {
     let setup = args.scenario.load()?;
+    // an earlier nanopush image (its truth sidecar beside it) is replaced; any other file is not
+    if args.out.exists() && !args.force && !truth_path(&args.out).exists() {
+        anyhow::bail!(
+            "`{}` exists and is not an image nanopush wrote (no `{}` beside it); use another \
+             --out, or --force to overwrite it",
+            args.out.display(),
+            truth_path(&args.out).display()
+        );
+    }
     let sample = Sample::from_setup(&setup)?;
     let request = ScanRequest::from_setup(&setup);
     let seed = setup.imaging.seed;
