@@ -94,3 +94,69 @@ fn table_prints_both_states() {
     assert!(text.contains("Steady sliding"), "{text}");
     assert!(text.contains("tip lag"), "{text}");
 }
+
+/// `steady --json` writes the library's `SteadyReport`: exactly these keys, in this order (the
+/// `exists` flag first in each state), and without a shearing point every shearing value 0.
+#[test]
+fn json_keys_in_order_and_zeros_without_a_shearing_point() {
+    let keys = |out: &std::process::Output| -> Vec<String> {
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter_map(|l| {
+                l.trim()
+                    .strip_prefix('"')?
+                    .split_once("\":")
+                    .map(|(k, _)| k.to_owned())
+            })
+            .collect()
+    };
+    let expected: Vec<&str> = vec![
+        "tip_friction_ratio",
+        "tip_slip",
+        "pushing_height_m",
+        "initial_contact_angle_deg",
+        "shearing",
+        "exists",
+        "contact_angle_deg",
+        "normal_force_n",
+        "tip_friction_n",
+        "push_force_n",
+        "push_force_z_n",
+        "substrate_normal_force_n",
+        "stage_travel_m",
+        "stage_travel_linear_m",
+        "deflection_y_m",
+        "deflection_z_m",
+        "sliding",
+        "exists",
+        "contact_angle_deg",
+        "normal_force_n",
+        "tip_friction_n",
+        "substrate_normal_force_n",
+        "push_force_n",
+        "push_force_z_n",
+        "tip_lag_y_m",
+        "deflection_y_m",
+        "deflection_z_m",
+        "measured_force_n",
+        "particle_offset_m",
+        "particle_deficit_m",
+    ];
+    assert_eq!(keys(&nanopush_ok(&["steady", "--json"])), expected);
+    let args = [
+        "steady",
+        "--json",
+        "--set",
+        "cantilever.thickness=2e-6",
+        "--set",
+        "model.steady_tip=down",
+    ];
+    assert_eq!(keys(&nanopush_ok(&args)), expected);
+    let v = json(&args);
+    assert_eq!(v["tip_slip"].as_f64(), Some(-1.0));
+    for (key, value) in v["shearing"].as_object().expect("shearing is an object") {
+        if key != "exists" {
+            assert_eq!(value.as_f64(), Some(0.0), "shearing.{key}");
+        }
+    }
+}
