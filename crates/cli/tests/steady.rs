@@ -20,6 +20,16 @@ fn flag(v: &Value, path: &str) -> bool {
         .unwrap_or_else(|| panic!("{path} missing or not a bool in {v}"))
 }
 
+/// A soft 2 µm lever whose tip slips down: it climbs over the particle before shearing it.
+const SOFT_LEVER_TIP_DOWN: [&str; 6] = [
+    "steady",
+    "--json",
+    "--set",
+    "cantilever.thickness=2e-6",
+    "--set",
+    "model.steady_tip=down",
+];
+
 #[test]
 fn default_json_has_the_keys_in_si_and_is_consistent() {
     let v = json(&["steady", "--json"]);
@@ -71,14 +81,7 @@ fn default_json_has_the_keys_in_si_and_is_consistent() {
 
 #[test]
 fn soft_lever_with_the_tip_slipping_down_climbs_over() {
-    let v = json(&[
-        "steady",
-        "--json",
-        "--set",
-        "cantilever.thickness=2e-6",
-        "--set",
-        "model.steady_tip=down",
-    ]);
+    let v = json(&SOFT_LEVER_TIP_DOWN);
     assert_eq!(num(&v, "tip_friction_ratio"), -0.3);
     assert!(!flag(&v, "shearing.exists"));
     assert!(!flag(&v, "sliding.exists"));
@@ -143,16 +146,8 @@ fn json_keys_in_order_and_zeros_without_a_shearing_point() {
         "particle_deficit_m",
     ];
     assert_eq!(keys(&nanopush_ok(&["steady", "--json"])), expected);
-    let args = [
-        "steady",
-        "--json",
-        "--set",
-        "cantilever.thickness=2e-6",
-        "--set",
-        "model.steady_tip=down",
-    ];
-    assert_eq!(keys(&nanopush_ok(&args)), expected);
-    let v = json(&args);
+    assert_eq!(keys(&nanopush_ok(&SOFT_LEVER_TIP_DOWN)), expected);
+    let v = json(&SOFT_LEVER_TIP_DOWN);
     assert_eq!(v["tip_slip"].as_f64(), Some(-1.0));
     for (key, value) in v["shearing"].as_object().expect("shearing is an object") {
         if key != "exists" {

@@ -61,6 +61,14 @@ fn options(stop: &AtomicBool) -> RunOptions<'_> {
     }
 }
 
+/// A folder in `tmp` holding a finished run of items `0..done` under `spec(of)`.
+fn completed(tmp: &std::path::Path, done: u64, of: u64) {
+    let stop = never();
+    let mut run = RunDir::<Row>::open(tmp, "rows.csv", header(), &spec(of)).unwrap();
+    run.run(&Indices::all(done).unwrap(), &options(&stop), ok, failed)
+        .unwrap();
+}
+
 #[test]
 fn a_run_writes_every_row_once_and_a_rerun_skips_them() {
     let tmp = tempfile::tempdir().unwrap();
@@ -110,11 +118,8 @@ use crate::lock::LOCK_FILE as LOCK_FILE_NAME;
 #[test]
 fn a_run_killed_mid_row_resumes_dropping_the_torn_line() {
     let tmp = tempfile::tempdir().unwrap();
+    completed(tmp.path(), 4, 6);
     let stop = never();
-    let mut run = RunDir::<Row>::open(tmp.path(), "rows.csv", header(), &spec(6)).unwrap();
-    run.run(&Indices::all(4).unwrap(), &options(&stop), ok, failed)
-        .unwrap();
-    drop(run);
     // a kill while writing index 4's row leaves a line without its newline
     let path = tmp.path().join("rows.csv");
     let mut text = std::fs::read_to_string(&path).unwrap();
@@ -258,11 +263,7 @@ fn two_writers_at_once_into_one_folder_one_refuses_and_no_row_is_duplicated() {
 #[test]
 fn a_resume_with_another_spec_is_refused_naming_the_difference() {
     let tmp = tempfile::tempdir().unwrap();
-    let stop = never();
-    let mut run = RunDir::<Row>::open(tmp.path(), "rows.csv", header(), &spec(3)).unwrap();
-    run.run(&Indices::all(3).unwrap(), &options(&stop), ok, failed)
-        .unwrap();
-    drop(run);
+    completed(tmp.path(), 3, 3);
     let m = RunDir::<Row>::open(tmp.path(), "rows.csv", header(), &spec(4))
         .unwrap_err()
         .to_string();
@@ -321,11 +322,7 @@ fn strided_indices_are_a_shard() {
 #[test]
 fn a_bad_row_in_the_table_is_an_error_naming_the_line_and_column() {
     let tmp = tempfile::tempdir().unwrap();
-    let stop = never();
-    let mut run = RunDir::<Row>::open(tmp.path(), "rows.csv", header(), &spec(3)).unwrap();
-    run.run(&Indices::all(3).unwrap(), &options(&stop), ok, failed)
-        .unwrap();
-    drop(run);
+    completed(tmp.path(), 3, 3);
     let path = tmp.path().join("rows.csv");
     let text = std::fs::read_to_string(&path).unwrap();
     std::fs::write(&path, text.replacen(",4.0,", ",four,", 1)).unwrap();
