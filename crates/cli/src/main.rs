@@ -2,7 +2,6 @@
 //! call the library crates, print and write results.
 
 mod commands;
-mod format;
 mod scenario_args;
 
 use clap::{Parser, Subcommand};

@@ -146,6 +146,9 @@ fn allowed_external(name: &str) -> Option<&'static [&'static str]> {
         ],
         "nanopush-plot" => &["plotters", "dejavu", "colorous", "png", "thiserror"],
         "nanopush-dataset" => &["rand", "rand_pcg", "serde", "thiserror"],
+        // the front ends' shared layer: files through nanopush-io, progress bars, one error
+        // chain (anyhow) that every front end shows as it is
+        "nanopush-jobs" => &["anyhow", "indicatif", "serde", "serde_json", "toml"],
         "nanopush-sweep" => &[
             "libc",
             "rayon",
@@ -368,4 +371,21 @@ fn the_history_detector_sees_what_it_should() {
         "// the session keeps its state between pushes"
     ));
     assert!(!tells_history("// an issue of units, 2.5e-6 m"));
+}
+
+/// The binary stays a thin front end: the work it starts lives in `nanopush-jobs` and the
+/// libraries, where the web application and the Python package call it too.
+#[test]
+fn the_binary_stays_thin() {
+    let mut files = Vec::new();
+    rust_files(&root().join("crates/cli/src"), &mut files);
+    let lines: usize = files
+        .iter()
+        .map(|f| std::fs::read_to_string(f).expect("source").lines().count())
+        .sum();
+    assert!(
+        lines <= 2_000,
+        "crates/cli/src has {lines} lines (at most 2,000): move the work into nanopush-jobs or \
+         a library and keep the binary to argument parsing and printing"
+    );
 }

@@ -15,11 +15,4 @@ pub mod simulate;
 pub mod steady;
 pub mod sweep;
 
-/// "1 particle", "2 particles": a count with its noun in the right number (English `s` plural).
-pub fn counted(n: usize, noun: &str) -> String {
-    if n == 1 {
-        format!("1 {noun}")
-    } else {
-        format!("{n} {noun}s")
-    }
-}
+pub use nanopush_jobs::text::counted;

@@ -1,4 +1,4 @@
-//! Human-readable numbers with SI prefixes, for terminal tables.
+//! Human-readable numbers for summaries and terminal tables.
 
 /// Formats `value` in `unit` with an SI prefix chosen so the mantissa is in [1, 1000),
 /// e.g. `eng(2.5e-8, "N")` gives `25.00 nN`.
@@ -39,9 +39,24 @@ pub fn eng(value: f64, unit: &str) -> String {
     format!("{mantissa:.digits$} {prefix}{unit}")
 }
 
+/// "1 particle", "2 particles": a count with its noun in the right number (English `s` plural).
+pub fn counted(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
+/// A length in nm with one decimal; `n/a` when there is none (a statistic over no trials, or
+/// one that reaches a lost trial's infinite error).
+pub fn nm_or_na(v: Option<f64>) -> String {
+    v.map_or_else(|| "n/a".to_string(), |v| format!("{:.1} nm", v * 1e9))
+}
+
 #[cfg(test)]
 mod tests {
-    use super::eng;
+    use super::{counted, eng};
 
     #[test]
     fn prefixes() {
@@ -50,5 +65,12 @@ mod tests {
         assert_eq!(eng(16.9, "N/m"), "16.90 N/m");
         assert_eq!(eng(137.5e3, "Hz"), "137.5 kHz");
         assert_eq!(eng(0.0, "m"), "0 m");
+    }
+
+    #[test]
+    fn plurals() {
+        assert_eq!(counted(1, "particle"), "1 particle");
+        assert_eq!(counted(0, "particle"), "0 particles");
+        assert_eq!(counted(3, "trace"), "3 traces");
     }
 }
