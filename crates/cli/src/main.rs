@@ -33,6 +33,8 @@ enum Command {
     Figures(commands::figures::FiguresArgs),
     /// Detect particles in a height image (.gwy or .gsf): positions, radii, heights.
     Detect(commands::detect::DetectArgs),
+    /// Serve the task interface as a local web application (image, click, push, live force).
+    Serve(commands::serve::ServeArgs),
     /// Inspect scenarios: the effective TOML or its JSON Schema.
     Scenario(commands::scenario::ScenarioCmd),
     /// Closed forms of a constant-height push: the shearing point and steady sliding.
@@ -80,6 +82,7 @@ fn main() -> ExitCode {
         Command::Detect(a) => commands::detect::run(&a),
         Command::Steady(a) => commands::steady::run(&a),
         Command::Image(a) => commands::image::run(&a),
+        Command::Serve(a) => commands::serve::run(&a),
         Command::Push(a) => commands::push::run(&a),
         Command::Analyze(a) => commands::analyze::run(&a),
         Command::Dataset(a) => commands::dataset::run(&a),

@@ -103,71 +103,141 @@ pub fn run_simulated_task_through<F>(
 where
     F: for<'b> FnOnce(&'b mut SimulatedAfm) -> Box<dyn Instrument + 'b>,
 {
-    let sample = Sample::from_setup(setup)?;
-    let f = sample.field_size;
-    let z0 = setup.sample.stage_height;
-    let start = [0.25 * f[0], 0.25 * f[1], z0 + 5e-6];
-    let mut afm = SimulatedAfm::new(setup, sample, start, z0, seed)?;
-    if let Some(l) = lookup {
-        afm = afm.with_lookup(l.clone());
-    }
-    let caps = afm.capabilities();
-    let st = &setup.stage;
-    let limits = safety_limits(
-        &caps,
-        &setup.controller,
-        setup.push.control_interval,
-        Range {
-            min: st.range_min,
-            max: st.range_max,
-        },
-    );
-    // Controller II's plant gain S = ∂F_meas/∂z_b within a push: −k, the law of MODEL.md §8.2
-    // as written ("raise the tip when the force is too high"). During the push the tip sticks
-    // on the particle, so a z step deflects the lever and F_meas answers at once with ≈ −k
-    // (−12 N/m measured on the simulated task, k = 16.9 N/m). The steady-sliding slope
-    // (`nanopush_sim::force_sensitivity_of`, +0.37 N/m) holds only after the tip has slipped
-    // to its steady position, hundreds of nm of travel later; a law on it moves z the wrong
-    // way within a tick and drove the force from 40 to 125 nN (a measured trace).
-    let sensitivity = -caps.lever_stiffness;
-    let mut push = PushSpec::from_setup(setup, spec.strategy, sensitivity);
-    push.force_reference = nanopush_sim::force_reference_of(setup);
-    let request = TaskRequest {
-        particle: spec.particle,
-        target: spec.target,
-        push,
-    };
-    // the predictive display of the scenario's model (the seed's proposal)
-    let predictor = nanopush_analysis::Predictor::new(setup);
-    let report = {
-        let mut inner = wrap(&mut afm);
-        let mut safe = SafetyLimits::new(&mut *inner, limits);
-        run_task_with(&mut safe, &request, &setup.controller, predictor.as_ref())?
-    };
-    let chosen = [report.initial_particle_m[0], report.initial_particle_m[1]];
-    let particle = nearest_truth(&afm, chosen);
-    let drift = afm.drift();
-    let true_final_m = particle.map(|i| {
-        let p = afm.sample().particles[i].position;
-        [p[0] - drift[0], p[1] - drift[1]]
-    });
-    let true_error_m = true_final_m.map_or(f64::NAN, |p| {
-        (p[0] - spec.target[0]).hypot(p[1] - spec.target[1])
-    });
-    Ok(SimTask {
-        report,
-        particle,
-        true_final_m,
-        true_error_m,
-        truth: afm.truth().to_vec(),
-        events: afm.events().to_vec(),
-        scans: afm.scans().to_vec(),
-    })
+    SimSession::new(setup, seed, lookup)?.run_through(spec, wrap)
 }
 
-/// The sample particle whose position in the first scan's ground truth is nearest `at`.
-fn nearest_truth(afm: &SimulatedAfm, at: [f64; 2]) -> Option<usize> {
-    let first = afm.scans().first()?;
+/// One simulated AFM that keeps its state between tasks: the particles stay where the pushes
+/// left them, the stage where the last task parked it, the drift and the clock run on. What an
+/// interactive front end holds for an operator's session; a one-off task is a session with one
+/// task.
+pub struct SimSession {
+    setup: Setup,
+    afm: SimulatedAfm,
+    limits: nanopush_instrument::Limits,
+    start: [f64; 3],
+}
+
+impl SimSession {
+    /// A session over the scenario's sample with every random draw from `seed` and, when given,
+    /// a precomputed amplitude–distance lookup of the same scenario. The stage starts at rest
+    /// at the sample-field corner plus a quarter of the field at `sample.stage_height` + 5 µm.
+    pub fn new(
+        setup: &Setup,
+        seed: u64,
+        lookup: Option<&AmplitudeLookup>,
+    ) -> Result<Self, HarnessError> {
+        let sample = Sample::from_setup(setup)?;
+        let f = sample.field_size;
+        let z0 = setup.sample.stage_height;
+        let start = [0.25 * f[0], 0.25 * f[1], z0 + 5e-6];
+        let mut afm = SimulatedAfm::new(setup, sample, start, z0, seed)?;
+        if let Some(l) = lookup {
+            afm = afm.with_lookup(l.clone());
+        }
+        let caps = afm.capabilities();
+        let st = &setup.stage;
+        let limits = safety_limits(
+            &caps,
+            &setup.controller,
+            setup.push.control_interval,
+            Range {
+                min: st.range_min,
+                max: st.range_max,
+            },
+        );
+        Ok(Self {
+            setup: setup.clone(),
+            afm,
+            limits,
+            start,
+        })
+    }
+
+    /// Where the stage started, x, y, z, m.
+    pub fn start_m(&self) -> [f64; 3] {
+        self.start
+    }
+
+    /// The simulated AFM (its sample, ground truth, clock).
+    pub fn afm(&self) -> &SimulatedAfm {
+        &self.afm
+    }
+
+    /// The scenario of the session.
+    pub fn setup(&self) -> &Setup {
+        &self.setup
+    }
+
+    /// The instrument behind the session's safety limits, for work outside a task (an image
+    /// between pushes, a retraction after a stop).
+    pub fn instrument(&mut self) -> SafetyLimits<&mut SimulatedAfm> {
+        SafetyLimits::new(&mut self.afm, self.limits)
+    }
+
+    /// Runs the task of `spec` on the session's instrument.
+    pub fn run(&mut self, spec: &TaskSpec) -> Result<SimTask, HarnessError> {
+        self.run_through(spec, |afm| Box::new(afm))
+    }
+
+    /// [`SimSession::run`] with the controller talking to `wrap(&mut afm)` inside the
+    /// [`SafetyLimits`] (see [`run_simulated_task_through`]). The returned ground truth, events
+    /// and scans are this task's only.
+    pub fn run_through<F>(&mut self, spec: &TaskSpec, wrap: F) -> Result<SimTask, HarnessError>
+    where
+        F: for<'b> FnOnce(&'b mut SimulatedAfm) -> Box<dyn Instrument + 'b>,
+    {
+        let setup = &self.setup;
+        let afm = &mut self.afm;
+        let caps = afm.capabilities();
+        let (truth0, events0, scans0) = (afm.truth().len(), afm.events().len(), afm.scans().len());
+        // Controller II's plant gain S = ∂F_meas/∂z_b within a push: −k, the law of MODEL.md §8.2
+        // as written ("raise the tip when the force is too high"). During the push the tip sticks
+        // on the particle, so a z step deflects the lever and F_meas answers at once with ≈ −k
+        // (−12 N/m measured on the simulated task, k = 16.9 N/m). The steady-sliding slope
+        // (`nanopush_sim::force_sensitivity_of`, +0.37 N/m) holds only after the tip has slipped
+        // to its steady position, hundreds of nm of travel later; a law on it moves z the wrong
+        // way within a tick and drove the force from 40 to 125 nN (a measured trace).
+        let sensitivity = -caps.lever_stiffness;
+        let mut push = PushSpec::from_setup(setup, spec.strategy, sensitivity);
+        push.force_reference = nanopush_sim::force_reference_of(setup);
+        let request = TaskRequest {
+            particle: spec.particle,
+            target: spec.target,
+            push,
+        };
+        // the predictive display of the scenario's model (the seed's proposal)
+        let predictor = nanopush_analysis::Predictor::new(setup);
+        let report = {
+            let mut inner = wrap(afm);
+            let mut safe = SafetyLimits::new(&mut *inner, self.limits);
+            run_task_with(&mut safe, &request, &setup.controller, predictor.as_ref())?
+        };
+        let chosen = [report.initial_particle_m[0], report.initial_particle_m[1]];
+        let particle = nearest_truth(afm, scans0, chosen);
+        let drift = afm.drift();
+        let true_final_m = particle.map(|i| {
+            let p = afm.sample().particles[i].position;
+            [p[0] - drift[0], p[1] - drift[1]]
+        });
+        let true_error_m = true_final_m.map_or(f64::NAN, |p| {
+            (p[0] - spec.target[0]).hypot(p[1] - spec.target[1])
+        });
+        Ok(SimTask {
+            report,
+            particle,
+            true_final_m,
+            true_error_m,
+            truth: afm.truth()[truth0..].to_vec(),
+            events: afm.events()[events0..].to_vec(),
+            scans: afm.scans()[scans0..].to_vec(),
+        })
+    }
+}
+
+/// The sample particle whose position in the ground truth of scan `first` (a task's first
+/// image) is nearest `at`.
+fn nearest_truth(afm: &SimulatedAfm, first: usize, at: [f64; 2]) -> Option<usize> {
+    let first = afm.scans().get(first)?;
     first
         .truth
         .particles

@@ -11,6 +11,7 @@ pub mod forces;
 pub mod image;
 pub mod push;
 pub mod scenario;
+pub mod serve;
 pub mod simulate;
 pub mod steady;
 pub mod sweep;

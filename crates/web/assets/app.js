@@ -1,0 +1,352 @@
+// The task page: the image with its particles, selection of particle and target, the plan,
+// the push with its live force, the result and the history. Lengths from the server are in m;
+// the page shows µm and nm.
+"use strict";
+
+const $ = (id) => document.getElementById(id);
+const img = $("image"), ictx = img.getContext("2d");
+const fplot = $("force"), fctx = fplot.getContext("2d");
+const MARGIN = { left: 56, right: 14, top: 12, bottom: 40 };
+
+const app = {
+  state: null,      // the server's /api/state
+  particle: null,   // index into state.particles
+  target: null,     // [x, y] m
+  live: [],         // [t_s, force_n] of the running push
+  tip: null,        // [x, y, z] m
+  ws: null,
+};
+window.nanopush = app;
+
+// viridis, by its published 5-point control colours interpolated linearly
+const VIRIDIS = [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]];
+function colour(u) {
+  const x = Math.min(1, Math.max(0, u)) * (VIRIDIS.length - 1);
+  const i = Math.min(VIRIDIS.length - 2, Math.floor(x)), f = x - i;
+  return VIRIDIS[i].map((c, k) => Math.round(c + f * (VIRIDIS[i + 1][k] - c)));
+}
+
+function frame() {
+  const im = app.state && app.state.image;
+  if (!im) return null;
+  const w = img.width - MARGIN.left - MARGIN.right, h = img.height - MARGIN.top - MARGIN.bottom;
+  const s = Math.min(w / im.xreal_m, h / im.yreal_m);
+  return { im, s, x0: MARGIN.left, y0: MARGIN.top + im.yreal_m * s };
+}
+
+// stage (x, y) in m -> canvas pixels (y up on the page, as in the image's stage frame)
+app.toCanvas = function (x, y) {
+  const f = frame();
+  return [f.x0 + (x - f.im.xoff_m) * f.s, f.y0 - (y - f.im.yoff_m) * f.s];
+};
+function toStage(px, py) {
+  const f = frame();
+  return [f.im.xoff_m + (px - f.x0) / f.s, f.im.yoff_m + (f.y0 - py) / f.s];
+}
+
+function niceStep(span, n) {
+  const raw = span / n, p = Math.pow(10, Math.floor(Math.log10(raw)));
+  return [1, 2, 5, 10].map((m) => m * p).find((v) => v >= raw);
+}
+
+function drawImage() {
+  ictx.clearRect(0, 0, img.width, img.height);
+  const f = frame();
+  if (!f) return;
+  const { im, s } = f;
+  const hs = im.heights_m;
+  let lo = Infinity, hi = -Infinity;
+  for (const v of hs) { if (v < lo) lo = v; if (v > hi) hi = v; }
+  const off = document.createElement("canvas");
+  off.width = im.xres; off.height = im.yres;
+  const octx = off.getContext("2d"), data = octx.createImageData(im.xres, im.yres);
+  for (let i = 0; i < im.yres; i++) {
+    for (let j = 0; j < im.xres; j++) {
+      const c = colour((hs[i * im.xres + j] - lo) / (hi - lo || 1));
+      const k = ((im.yres - 1 - i) * im.xres + j) * 4; // row 0 at the bottom
+      data.data[k] = c[0]; data.data[k + 1] = c[1]; data.data[k + 2] = c[2]; data.data[k + 3] = 255;
+    }
+  }
+  octx.putImageData(data, 0, 0);
+  ictx.imageSmoothingEnabled = false;
+  ictx.drawImage(off, f.x0, f.y0 - im.yreal_m * s, im.xreal_m * s, im.yreal_m * s);
+  // axes in µm
+  ictx.fillStyle = "#1d2330"; ictx.strokeStyle = "#1d2330"; ictx.font = "11px system-ui";
+  const step = niceStep(im.xreal_m, 5);
+  ictx.textAlign = "center";
+  for (let x = Math.ceil(im.xoff_m / step) * step; x <= im.xoff_m + im.xreal_m + 1e-12; x += step) {
+    const [px] = app.toCanvas(x, im.yoff_m);
+    ictx.beginPath(); ictx.moveTo(px, f.y0); ictx.lineTo(px, f.y0 + 5); ictx.stroke();
+    ictx.fillText((x * 1e6).toFixed(2), px, f.y0 + 17);
+  }
+  ictx.fillText("x (µm)", f.x0 + im.xreal_m * s / 2, f.y0 + 33);
+  ictx.textAlign = "right";
+  for (let y = Math.ceil(im.yoff_m / step) * step; y <= im.yoff_m + im.yreal_m + 1e-12; y += step) {
+    const [, py] = app.toCanvas(im.xoff_m, y);
+    ictx.beginPath(); ictx.moveTo(f.x0 - 5, py); ictx.lineTo(f.x0, py); ictx.stroke();
+    ictx.fillText((y * 1e6).toFixed(2), f.x0 - 7, py + 4);
+  }
+  ictx.save(); ictx.translate(12, f.y0 - im.yreal_m * s / 2); ictx.rotate(-Math.PI / 2);
+  ictx.textAlign = "center"; ictx.fillText("y (µm)", 0, 0); ictx.restore();
+  // scale bar: a round length of about a fifth of the field, lower right
+  const bar = niceStep(im.xreal_m, 5);
+  const bx = f.x0 + im.xreal_m * s - bar * s - 10, by = f.y0 - 12;
+  ictx.fillStyle = "#fff"; ictx.fillRect(bx, by, bar * s, 4);
+  ictx.textAlign = "center"; ictx.fillText(`${Math.round(bar * 1e9)} nm`, bx + bar * s / 2, by - 4);
+  ictx.fillStyle = "#fff";
+  ictx.textAlign = "left";
+  ictx.fillText(`height ${(lo * 1e9).toFixed(0)}–${(hi * 1e9).toFixed(0)} nm`, f.x0 + 6, f.y0 - im.yreal_m * s + 14);
+  // particles, numbered
+  app.state.particles.forEach((p, i) => {
+    const [cx, cy] = app.toCanvas(p.x_m, p.y_m);
+    ictx.strokeStyle = i === app.particle ? "#ff4d4d" : "#ffffff";
+    ictx.lineWidth = i === app.particle ? 2.5 : 1.5;
+    ictx.beginPath(); ictx.arc(cx, cy, Math.max(4, p.radius_m * s), 0, 2 * Math.PI); ictx.stroke();
+    ictx.fillStyle = "#ffffff"; ictx.fillText(String(i), cx + p.radius_m * s + 3, cy - 3);
+  });
+  ictx.lineWidth = 1;
+  drawPlan(s);
+  drawTip(s);
+  (app.predicted || []).forEach(([[x, y], sigma], i, all) => {
+    const [cx, cy] = app.toCanvas(x, y);
+    ictx.strokeStyle = "#ff9f1c"; ictx.setLineDash([3, 3]);
+    ictx.beginPath(); ictx.arc(cx, cy, Math.max(3, sigma * s), 0, 2 * Math.PI); ictx.stroke();
+    ictx.setLineDash([]);
+    if (i === all.length - 1) {
+      ictx.fillStyle = "#ff9f1c"; ictx.fillText("predicted ±1σ", cx + Math.max(3, sigma * s) + 3, cy + 12);
+    }
+  });
+}
+
+function drawPlan(s) {
+  if (app.particle === null || !app.target) return;
+  const p = app.state.particles[app.particle];
+  const [tx, ty] = app.target;
+  const d = Math.hypot(tx - p.x_m, ty - p.y_m);
+  if (d === 0) return;
+  const u = [(tx - p.x_m) / d, (ty - p.y_m) / d];
+  const back = p.radius_m + app.state.tip_radius_m + app.state.clearance_m;
+  const a = [p.x_m - back * u[0], p.y_m - back * u[1]];
+  const [ax, ay] = app.toCanvas(a[0], a[1]);
+  const [px, py] = app.toCanvas(p.x_m, p.y_m);
+  const [qx, qy] = app.toCanvas(tx, ty);
+  ictx.strokeStyle = "#ffd166"; ictx.setLineDash([6, 4]); ictx.lineWidth = 2;
+  ictx.beginPath(); ictx.moveTo(ax, ay); ictx.lineTo(qx, qy); ictx.stroke();
+  ictx.setLineDash([]);
+  ictx.fillStyle = "#ffd166";
+  ictx.beginPath(); ictx.arc(ax, ay, 4, 0, 2 * Math.PI); ictx.fill();
+  ictx.fillText("A", ax + 6, ay + 4);
+  ictx.beginPath(); ictx.arc(qx, qy, Math.max(4, p.radius_m * s), 0, 2 * Math.PI); ictx.stroke();
+  ictx.fillText("T", qx + 6, qy + 4);
+  ictx.lineWidth = 1;
+  void px; void py;
+}
+
+function drawTip(s) {
+  const t = app.tip;
+  if (!t) return;
+  const [x, y] = app.toCanvas(t[0], t[1]);
+  ictx.strokeStyle = "#ff4d4d"; ictx.lineWidth = 2;
+  ictx.beginPath(); ictx.moveTo(x - 7, y); ictx.lineTo(x + 7, y); ictx.moveTo(x, y - 7); ictx.lineTo(x, y + 7); ictx.stroke();
+  ictx.lineWidth = 1;
+  void s;
+}
+
+// the push line of the running or last push: particle start P, unit vector û, distance d
+function pushLine() {
+  const plan = app.plan;
+  if (!plan) return null;
+  const d = Math.hypot(plan.target[0] - plan.p[0], plan.target[1] - plan.p[1]);
+  if (d === 0) return null;
+  return { p: plan.p, u: [(plan.target[0] - plan.p[0]) / d, (plan.target[1] - plan.p[1]) / d], d, r: plan.r };
+}
+
+// the readings on the push corridor, as [travel along û from P (m), force (N)]
+function corridor() {
+  const L = pushLine();
+  if (!L) return [];
+  const back = L.r + app.state.tip_radius_m + app.state.clearance_m + 100e-9;
+  const half = L.r + app.state.tip_radius_m + 50e-9;
+  const out = [];
+  for (const [, f, x, y] of app.live) {
+    const dx = x - L.p[0], dy = y - L.p[1];
+    const along = dx * L.u[0] + dy * L.u[1], across = -dx * L.u[1] + dy * L.u[0];
+    if (Math.abs(across) <= half && along >= -back && along <= L.d + L.r + 200e-9) out.push([along, f]);
+  }
+  return out;
+}
+
+function drawForce() {
+  const c = fctx, W = fplot.width, H = fplot.height;
+  c.clearRect(0, 0, W, H);
+  const m = { l: 56, r: 10, t: 10, b: 34 };
+  c.strokeStyle = "#99a"; c.strokeRect(m.l, m.t, W - m.l - m.r, H - m.t - m.b);
+  c.fillStyle = "#1d2330"; c.font = "11px system-ui"; c.textAlign = "center";
+  c.fillText("stage travel along the push from the particle's start (nm)", (W + m.l) / 2, H - 4);
+  c.save(); c.translate(12, H / 2); c.rotate(-Math.PI / 2); c.fillText("F (nN)", 0, 0); c.restore();
+  const pts = corridor();
+  if (pts.length < 2 || !app.live.length) return;
+  const f0 = app.live[0][1];
+  let smin = Infinity, smax = -Infinity, fmin = 0, fmax = 1e-9;
+  for (const [s, f] of pts) { smin = Math.min(smin, s); smax = Math.max(smax, s); fmin = Math.min(fmin, f - f0); fmax = Math.max(fmax, f - f0); }
+  const X = (s) => m.l + (s - smin) / ((smax - smin) || 1) * (W - m.l - m.r);
+  const Y = (f) => H - m.b - ((f - f0) - fmin) / (fmax - fmin) * (H - m.t - m.b);
+  c.textAlign = "right";
+  const fs = niceStep((fmax - fmin) * 1e9, 4);
+  for (let v = Math.ceil(fmin * 1e9 / fs) * fs; v <= fmax * 1e9; v += fs) {
+    const y = Y(f0 + v * 1e-9);
+    c.fillText(v.toFixed(0), m.l - 5, y + 4);
+    c.strokeStyle = "#eef"; c.beginPath(); c.moveTo(m.l, y); c.lineTo(W - m.r, y); c.stroke();
+  }
+  c.textAlign = "center";
+  const ss = niceStep((smax - smin) * 1e9, 6);
+  for (let v = Math.ceil(smin * 1e9 / ss) * ss; v <= smax * 1e9; v += ss) c.fillText(v.toFixed(0), X(v * 1e-9), H - m.b + 14);
+  // the landmarks of the finished push: contact B and shearing E of each attempt
+  for (const ev of app.events || []) {
+    const x = X(ev.travel_m);
+    c.strokeStyle = ev.colour; c.setLineDash([4, 3]);
+    c.beginPath(); c.moveTo(x, m.t); c.lineTo(x, H - m.b); c.stroke(); c.setLineDash([]);
+    c.fillStyle = ev.colour; c.textAlign = "left"; c.fillText(ev.label, x + 3, m.t + 12);
+  }
+  c.strokeStyle = "#2a6fdb"; c.lineWidth = 1.2;
+  for (const [s, f] of pts) { c.beginPath(); c.arc(X(s), Y(f), 0.9, 0, 2 * Math.PI); c.stroke(); }
+  c.lineWidth = 1;
+}
+
+function setStatus(text, state) {
+  $("status").textContent = text;
+  $("status").dataset.state = state;
+}
+
+function fmt(m) { return `(${(m[0] * 1e6).toFixed(3)}, ${(m[1] * 1e6).toFixed(3)}) µm`; }
+
+function updateControls() {
+  const busy = app.state && app.state.busy;
+  $("sel-particle").textContent = app.particle === null ? "—" : `#${app.particle} at ${fmt([app.state.particles[app.particle].x_m, app.state.particles[app.particle].y_m])}`;
+  $("sel-target").textContent = app.target ? fmt(app.target) : "—";
+  $("push").disabled = busy || app.particle === null || !app.target;
+  $("stop").disabled = !busy;
+  $("reimage").disabled = busy;
+  $("hint").textContent = app.particle === null ? "Click a particle to select it." : !app.target ? "Click the target point." : "Press Push (or click elsewhere to move the target).";
+}
+
+function showHistory() {
+  const ol = $("history");
+  ol.innerHTML = "";
+  for (const h of app.state.history || []) {
+    const li = document.createElement("li");
+    const err = h.final_error_m === null ? "not found" : `${(h.final_error_m * 1e9).toFixed(1)} nm`;
+    li.textContent = `${h.strategy}: ${h.outcome}, final error ${err}, ${h.retries} retries `;
+    for (const f of h.files) {
+      const a = document.createElement("a");
+      a.href = `/runs/${h.number}/${f}`; a.textContent = f;
+      li.appendChild(a);
+    }
+    if (h.message) li.appendChild(document.createTextNode(` — ${h.message}`));
+    ol.appendChild(li);
+  }
+}
+
+async function refresh() {
+  const r = await fetch("/api/state");
+  const s = await r.json();
+  if (s.busy && !s.image) { setStatus("pushing…", "busy"); return; }
+  app.state = s;
+  app.tip = s.tip_m;
+  if (app.particle !== null && app.particle >= s.particles.length) app.particle = null;
+  drawImage(); updateControls(); showHistory();
+  setStatus(s.busy ? "pushing…" : `ready: ${s.particles.length} particle${s.particles.length === 1 ? "" : "s"}`, s.busy ? "busy" : "ready");
+}
+
+img.addEventListener("click", (ev) => {
+  if (!app.state || app.state.busy || !frame()) return;
+  const r = img.getBoundingClientRect();
+  const [x, y] = toStage(ev.clientX - r.left, ev.clientY - r.top);
+  // a click on (or near) a particle selects it; any other click sets the target
+  let best = null, bestD = Infinity;
+  app.state.particles.forEach((p, i) => {
+    const d = Math.hypot(p.x_m - x, p.y_m - y);
+    if (d < Math.max(1.2 * p.radius_m, 60e-9) && d < bestD) { best = i; bestD = d; }
+  });
+  if (best !== null && (app.particle === null || best !== app.particle)) { app.particle = best; app.target = null; }
+  else if (app.particle !== null) app.target = [x, y];
+  drawImage(); updateControls();
+});
+
+function openLive() {
+  return new Promise((resolve) => {
+    const ws = new WebSocket(`ws://${location.host}/api/live`);
+    ws.onopen = () => resolve(ws);
+    ws.onmessage = (ev) => {
+      const m = JSON.parse(ev.data);
+      if (m.type === "sample") {
+        app.live.push([m.t_s, m.force_n, m.stage_m[0], m.stage_m[1]]);
+        app.tip = m.stage_m;
+        if (app.live.length % 10 === 0) { drawForce(); drawImage(); }
+      } else if (m.type === "done" || m.type === "error") {
+        ws.close();
+        finished(m);
+      }
+    };
+  });
+}
+
+// contact B and shearing E of each attempt along the push line, and the predictive display's
+// particle estimates with their 1σ along the push, from the push's report.json
+async function loadLandmarks(n) {
+  const L = pushLine();
+  const r = await fetch(`/runs/${n}/report.json`);
+  if (!r.ok || !L) return;
+  const rep = await r.json();
+  const along = (q) => (q[0] - L.p[0]) * L.u[0] + (q[1] - L.p[1]) * L.u[1];
+  app.events = []; app.predicted = [];
+  (rep.attempts || []).forEach((a, i) => {
+    if (!a.push) return;
+    app.events.push({ travel_m: along(a.push.b_m), label: `B${i + 1}`, colour: "#2a7" });
+    if (a.push.e_m) app.events.push({ travel_m: along(a.push.e_m), label: `E${i + 1}`, colour: "#d44" });
+    if (a.push.predicted_particle_m) app.predicted.push(a.push.predicted_particle_m);
+  });
+  drawForce(); drawImage();
+}
+
+async function finished(m) {
+  drawForce();
+  app.state.busy = false;
+  await refresh();
+  const res = $("result");
+  if (m.type === "error") { res.className = "failure"; res.textContent = `error: ${m.message}`; setStatus("error", "error"); return; }
+  const h = app.state.history[app.state.history.length - 1];
+  const err = h.final_error_m === null ? "particle not found" : `final error ${(h.final_error_m * 1e9).toFixed(1)} nm`;
+  res.className = h.outcome === "success" ? "success" : "failure";
+  res.textContent = `push ${h.number}: ${h.outcome} — ${err}, ${h.retries} retries`;
+  res.dataset.outcome = h.outcome;
+  await loadLandmarks(h.number);
+  res.dataset.finalErrorM = h.final_error_m === null ? "" : String(h.final_error_m);
+  app.particle = null; app.target = null;
+  drawImage(); updateControls();
+}
+
+$("push").addEventListener("click", async () => {
+  const p = app.state.particles[app.particle];
+  app.live = []; app.events = []; app.predicted = [];
+  app.plan = { p: [p.x_m, p.y_m], target: app.target.slice(), r: p.radius_m };
+  $("result").textContent = ""; $("result").className = "";
+  app.ws = await openLive();
+  const r = await fetch("/api/push", {
+    method: "POST", headers: { "Content-Type": "application/json" },
+    body: JSON.stringify({ particle_m: [p.x_m, p.y_m], target_m: app.target, strategy: $("strategy").value }),
+  });
+  if (!r.ok) { const e = await r.json(); $("result").className = "failure"; $("result").textContent = e.error; app.ws.close(); return; }
+  app.state.busy = true; updateControls(); setStatus("pushing…", "busy");
+});
+
+$("stop").addEventListener("click", () => fetch("/api/stop", { method: "POST" }));
+$("clear").addEventListener("click", () => { app.particle = null; app.target = null; drawImage(); updateControls(); });
+$("reimage").addEventListener("click", async () => {
+  setStatus("imaging…", "busy");
+  const r = await fetch("/api/image", { method: "POST" });
+  if (r.ok) await refresh(); else { const e = await r.json(); setStatus(e.error, "error"); }
+});
+
+drawForce();
+refresh();

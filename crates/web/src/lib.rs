@@ -1,0 +1,372 @@
+//! The seed's task interface (its Fig. 14) as a local web application: the latest AFM image
+//! with the detected particles, a click on the particle and one on the target, the push with
+//! the measured force seen as it happens, then the re-image, the final error and the report.
+//!
+//! One server holds one instrument session ([`session::Session`]: today the simulated AFM of a
+//! scenario; the session talks to the instrument through the `Instrument` trait only, inside
+//! the safety limiter), so the particles stay where the pushes left them. The page and its
+//! script are embedded in the binary (no build step, no network: it works offline).
+//!
+//! HTTP API (JSON, SI units in every key):
+//! - `GET /api/state`: image, detections, tip, tolerances, history, `busy`;
+//! - `POST /api/push` `{particle_m, target_m, strategy}`: starts a push (409 while one runs);
+//! - `POST /api/stop`: stops the running push at its next control tick;
+//! - `POST /api/image`: a new image of the field;
+//! - `GET /api/live` (WebSocket): the running push's readings, `sample`/`scan`/`done`/`error`;
+//! - `GET /runs/{n}/{file}`: the files of push n (`report.json`, `trace.csv`, images).
+//!
+//! The server binds to loopback unless told otherwise and answers only requests whose `Host`
+//! names the address it serves (against DNS rebinding) and whose `Origin`, when present, is
+//! that same address (against cross-site requests from other pages in the browser).
+
+pub mod live;
+pub mod session;
+
+use axum::Router;
+use axum::body::Body;
+use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::{Path, Request, State};
+use axum::http::{HeaderMap, StatusCode, header};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use live::{Live, LiveMessage};
+use nanopush_physics::params::Setup;
+use session::{PushRequest, RUN_FILES, Session};
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use tokio::sync::broadcast::error::RecvError;
+
+/// The page, its script and its style sheet.
+#[derive(rust_embed::Embed)]
+#[folder = "assets/"]
+struct Assets;
+
+/// How the server runs.
+#[derive(Debug, Clone)]
+pub struct ServeOptions {
+    /// Where each push's files go (`push-NNN/`).
+    pub out: PathBuf,
+    /// Instrument seconds per wall second at most while a push runs (None: as fast as the
+    /// simulation computes).
+    pub pace: Option<f64>,
+}
+
+/// The server's shared state.
+struct App {
+    session: Mutex<Session>,
+    busy: AtomicBool,
+    stop: Arc<AtomicBool>,
+    live: Live,
+    pace: Option<f64>,
+    /// The `host:port` forms this server answers to.
+    hosts: Vec<String>,
+}
+
+type Shared = Arc<App>;
+
+/// The `Host` values a server at `addr` answers to: the address itself and, on loopback,
+/// `localhost`.
+pub fn allowed_hosts(addr: SocketAddr) -> Vec<String> {
+    let port = addr.port();
+    let mut hosts = vec![addr.to_string()];
+    if addr.ip().is_loopback() {
+        for h in [
+            format!("localhost:{port}"),
+            format!("127.0.0.1:{port}"),
+            format!("[::1]:{port}"),
+        ] {
+            if !hosts.contains(&h) {
+                hosts.push(h);
+            }
+        }
+    }
+    hosts
+}
+
+/// The application on `addr` (the address the listener is bound to) over a session of
+/// `setup`: the first image is taken before this returns.
+pub fn app(setup: &Setup, addr: SocketAddr, options: &ServeOptions) -> anyhow::Result<Router> {
+    let session = Session::new(setup, &options.out)?;
+    let state = Arc::new(App {
+        session: Mutex::new(session),
+        busy: AtomicBool::new(false),
+        stop: Arc::new(AtomicBool::new(false)),
+        live: Live::new(setup.push.control_interval),
+        pace: options.pace,
+        hosts: allowed_hosts(addr),
+    });
+    Ok(Router::new()
+        .route("/", get(|| asset("index.html".to_string())))
+        .route("/assets/{file}", get(|Path(f): Path<String>| asset(f)))
+        .route("/api/state", get(get_state))
+        .route("/api/push", post(post_push))
+        .route("/api/stop", post(post_stop))
+        .route("/api/image", post(post_image))
+        .route("/api/live", get(get_live))
+        .route("/runs/{n}/{file}", get(get_run_file))
+        .layer(middleware::from_fn_with_state(state.clone(), check_origin))
+        .with_state(state))
+}
+
+/// Serves `router` on `listener` until the process ends.
+pub async fn serve(listener: tokio::net::TcpListener, router: Router) -> std::io::Result<()> {
+    axum::serve(listener, router).await
+}
+
+fn error(status: StatusCode, message: impl Into<String>) -> Response {
+    let body = serde_json::json!({ "error": message.into() });
+    (status, axum::Json(body)).into_response()
+}
+
+/// Refuses a request whose `Host` is not this server's address, or whose `Origin` is another
+/// site's.
+async fn check_origin(
+    State(app): State<Shared>,
+    headers: HeaderMap,
+    req: Request,
+    next: Next,
+) -> Response {
+    let host = headers
+        .get(header::HOST)
+        .and_then(|h| h.to_str().ok())
+        .unwrap_or("");
+    if !app.hosts.iter().any(|h| h == host) {
+        return error(
+            StatusCode::MISDIRECTED_REQUEST,
+            format!(
+                "Host `{}`: this server answers only to {}",
+                truncate(host),
+                app.hosts.join(", ")
+            ),
+        );
+    }
+    if let Some(origin) = headers.get(header::ORIGIN) {
+        let origin = origin.to_str().unwrap_or("");
+        let ok = app.hosts.iter().any(|h| origin == format!("http://{h}"));
+        if !ok {
+            return error(
+                StatusCode::FORBIDDEN,
+                format!(
+                    "Origin `{}`: requests are accepted only from this server's own page",
+                    truncate(origin)
+                ),
+            );
+        }
+    }
+    next.run(req).await
+}
+
+/// At most 80 characters of a header value, for error messages.
+fn truncate(text: &str) -> String {
+    let mut t: String = text.chars().take(80).collect();
+    if t.len() < text.len() {
+        t.push('…');
+    }
+    t
+}
+
+async fn asset(file: String) -> Response {
+    let Some(content) = Assets::get(&file) else {
+        return error(
+            StatusCode::NOT_FOUND,
+            format!("no asset `{}`", truncate(&file)),
+        );
+    };
+    let mime = match file.rsplit('.').next() {
+        Some("html") => "text/html; charset=utf-8",
+        Some("js") => "text/javascript; charset=utf-8",
+        Some("css") => "text/css; charset=utf-8",
+        _ => "application/octet-stream",
+    };
+    ([(header::CONTENT_TYPE, mime)], content.data.into_owned()).into_response()
+}
+
+async fn get_state(State(app): State<Shared>) -> Response {
+    let busy = app.busy.load(Ordering::SeqCst);
+    // a running push holds the session: answer from outside it
+    match app.session.try_lock() {
+        Ok(mut s) => axum::Json(s.view(busy)).into_response(),
+        Err(_) => axum::Json(serde_json::json!({ "busy": true })).into_response(),
+    }
+}
+
+async fn post_push(State(app): State<Shared>, body: axum::body::Bytes) -> Response {
+    let req: PushRequest = match serde_json::from_slice(&body) {
+        Ok(r) => r,
+        Err(e) => {
+            return error(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                format!(
+                    "push request: {e}; expected {{\"particle_m\": [x, y], \"target_m\": [x, y], \
+                     \"strategy\": \"height\" | \"force\"}}"
+                ),
+            );
+        }
+    };
+    if let Err(e) = req.spec() {
+        return error(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            format!("push request: {e}"),
+        );
+    }
+    if app
+        .busy
+        .compare_exchange(false, true, Ordering::SeqCst, Ordering::SeqCst)
+        .is_err()
+    {
+        return error(StatusCode::CONFLICT, "a push is running: stop it or wait");
+    }
+    let worker = app.clone();
+    // the push is minutes of instrument time: it runs on its own thread, the page follows it
+    // on the live channel
+    std::thread::spawn(move || {
+        let result = match worker.session.lock() {
+            Ok(mut s) => s.push(&req, &worker.live, &worker.stop, worker.pace),
+            Err(_) => Err(anyhow::anyhow!(
+                "the session was poisoned by an earlier failure"
+            )),
+        };
+        worker.busy.store(false, Ordering::SeqCst);
+        match result {
+            Ok(summary) => worker.live.send(&LiveMessage::Done {
+                number: summary.number,
+                outcome: summary.outcome,
+            }),
+            Err(e) => worker.live.send(&LiveMessage::Error {
+                message: format!("{e:#}"),
+            }),
+        }
+    });
+    (
+        StatusCode::ACCEPTED,
+        axum::Json(serde_json::json!({ "started": true })),
+    )
+        .into_response()
+}
+
+async fn post_stop(State(app): State<Shared>) -> Response {
+    let running = app.busy.load(Ordering::SeqCst);
+    if running {
+        app.stop.store(true, Ordering::SeqCst);
+    }
+    axum::Json(serde_json::json!({ "stopping": running })).into_response()
+}
+
+async fn post_image(State(app): State<Shared>) -> Response {
+    if app.busy.load(Ordering::SeqCst) {
+        return error(StatusCode::CONFLICT, "a push is running: stop it or wait");
+    }
+    let worker = app.clone();
+    let result = tokio::task::spawn_blocking(move || match worker.session.lock() {
+        Ok(mut s) => s.take_image().map(|_| s.view(false)),
+        Err(_) => Err(anyhow::anyhow!(
+            "the session was poisoned by an earlier failure"
+        )),
+    })
+    .await;
+    match result {
+        Ok(Ok(view)) => axum::Json(view).into_response(),
+        Ok(Err(e)) => error(StatusCode::INTERNAL_SERVER_ERROR, format!("{e:#}")),
+        Err(e) => error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
+    }
+}
+
+async fn get_live(State(app): State<Shared>, ws: WebSocketUpgrade) -> Response {
+    let rx = app.live.subscribe();
+    ws.on_upgrade(move |socket| follow(socket, rx))
+}
+
+/// Forwards the live channel to one page; a page that lags skips what it missed.
+async fn follow(mut socket: WebSocket, mut rx: tokio::sync::broadcast::Receiver<String>) {
+    loop {
+        match rx.recv().await {
+            Ok(text) => {
+                if socket.send(Message::Text(text.into())).await.is_err() {
+                    return;
+                }
+            }
+            Err(RecvError::Lagged(_)) => continue,
+            Err(RecvError::Closed) => return,
+        }
+    }
+}
+
+async fn get_run_file(
+    State(app): State<Shared>,
+    Path((n, file)): Path<(usize, String)>,
+) -> Response {
+    if !RUN_FILES.contains(&file.as_str()) {
+        return error(
+            StatusCode::NOT_FOUND,
+            format!(
+                "file `{}`: allowed {}",
+                truncate(&file),
+                RUN_FILES.join(", ")
+            ),
+        );
+    }
+    let path = match app.session.try_lock() {
+        Ok(s) => s.run_dir(n).join(&file),
+        Err(_) => {
+            return error(
+                StatusCode::CONFLICT,
+                "a push is running: try again after it",
+            );
+        }
+    };
+    match tokio::fs::read(&path).await {
+        Ok(bytes) => {
+            let mime = match file.rsplit('.').next() {
+                Some("json") => "application/json",
+                Some("csv") => "text/csv; charset=utf-8",
+                Some("md") => "text/markdown; charset=utf-8",
+                Some("svg") => "image/svg+xml",
+                Some("png") => "image/png",
+                _ => "application/octet-stream",
+            };
+            (
+                [
+                    (header::CONTENT_TYPE, mime.to_string()),
+                    (
+                        header::CONTENT_DISPOSITION,
+                        format!("attachment; filename=\"push-{n:03}-{file}\""),
+                    ),
+                ],
+                Body::from(bytes),
+            )
+                .into_response()
+        }
+        Err(_) => error(
+            StatusCode::NOT_FOUND,
+            format!("push {n} has no `{file}` (pushes so far start at 1)"),
+        ),
+    }
+}
+
+/// Binds `addr` (port 0: any free port), builds the application over `setup`, calls
+/// `ready` with the bound address once it accepts connections, and serves until the process
+/// ends. Blocks; runs its own runtime.
+pub fn run_blocking(
+    setup: &Setup,
+    addr: SocketAddr,
+    options: &ServeOptions,
+    ready: impl FnOnce(SocketAddr),
+) -> anyhow::Result<()> {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()?;
+    rt.block_on(async {
+        let listener = tokio::net::TcpListener::bind(addr)
+            .await
+            .map_err(|e| anyhow::anyhow!("cannot listen on {addr}: {e}"))?;
+        let bound = listener.local_addr()?;
+        let router = app(setup, bound, options)?;
+        ready(bound);
+        serve(listener, router).await?;
+        Ok(())
+    })
+}

@@ -1,0 +1,189 @@
+//! The web application's API driven by clients nanopush did not write (tokio-tungstenite for
+//! the live channel) over real sockets: the origin checks, a whole push seen live, the
+//! session's memory between pushes, a stop, and malformed requests.
+
+mod common;
+
+use common::*;
+use futures_util::StreamExt;
+use std::net::SocketAddr;
+
+/// The live messages of one push: connects, starts the push with `body`, reads until `done`.
+async fn push_live(addr: SocketAddr, body: &str) -> Vec<serde_json::Value> {
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/api/live"))
+        .await
+        .expect("the live channel accepts a WebSocket");
+    let body = body.to_string();
+    let (code, text) =
+        tokio::task::spawn_blocking(move || http(addr, "POST", "/api/push", &[], &body))
+            .await
+            .unwrap();
+    assert_eq!(code, 202, "{text}");
+    let mut messages = Vec::new();
+    while let Some(m) = ws.next().await {
+        let m = m.expect("live message");
+        let Ok(text) = m.into_text() else { continue };
+        let v: serde_json::Value = serde_json::from_str(&text).expect("live JSON");
+        let done = matches!(v["type"].as_str(), Some("done" | "error"));
+        messages.push(v);
+        if done {
+            break;
+        }
+    }
+    messages
+}
+
+fn distance(a: &serde_json::Value, b: [f64; 2]) -> f64 {
+    (a["x_m"].as_f64().unwrap() - b[0]).hypot(a["y_m"].as_f64().unwrap() - b[1])
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_push_seen_live_and_a_second_from_where_the_first_left_the_particle() {
+    let dir = tempfile::tempdir().unwrap();
+    let addr = start(&[], dir.path(), None);
+    let s0 = state(addr);
+    let tol = s0["success_tolerance_m"].as_f64().unwrap();
+    let p0 = &s0["particles"][0];
+    let start_p = [p0["x_m"].as_f64().unwrap(), p0["y_m"].as_f64().unwrap()];
+    let target = [start_p[0], start_p[1] + 0.85e-6];
+    let body = format!(
+        r#"{{"particle_m": [{}, {}], "target_m": [{}, {}], "strategy": "height"}}"#,
+        start_p[0], start_p[1], target[0], target[1]
+    );
+    let live = push_live(addr, &body).await;
+    let samples: Vec<&serde_json::Value> = live.iter().filter(|m| m["type"] == "sample").collect();
+    // the task runs minutes of instrument time at a 1 ms control interval; an unpaced push
+    // outruns the socket, whose receiver then skips what it missed (the push never waits)
+    assert!(samples.len() > 1_000, "{} live samples", samples.len());
+    let t: Vec<f64> = samples.iter().map(|m| m["t_s"].as_f64().unwrap()).collect();
+    assert!(t.windows(2).all(|w| w[1] > w[0]), "live time advances");
+    // the push's force reaches the contact range (tens of nN) somewhere in the stream
+    let f_max = samples
+        .iter()
+        .map(|m| m["force_n"].as_f64().unwrap())
+        .fold(f64::MIN, f64::max);
+    let f_min = samples
+        .iter()
+        .map(|m| m["force_n"].as_f64().unwrap())
+        .fold(f64::MAX, f64::min);
+    assert!(f_max - f_min > 10e-9, "force range {f_min:e}..{f_max:e} N");
+    let done = live.last().unwrap();
+    assert_eq!(done["type"], "done", "{done}");
+    let s1 = state(addr);
+    let h = &s1["history"][0];
+    assert_eq!(done["outcome"], h["outcome"]);
+    assert_eq!(h["outcome"], "success", "{h}");
+    assert!(h["final_error_m"].as_f64().unwrap() <= tol);
+    // the session's new image shows the particle at the target, independently of the report
+    let moved = s1["particles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| distance(p, target))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        moved <= tol,
+        "nearest detection {moved:e} m from the target"
+    );
+    // the report's files are served
+    let (code, report) = http(addr, "GET", "/runs/1/report.json", &[], "");
+    assert_eq!(code, 200);
+    let report: serde_json::Value = serde_json::from_str(&report).unwrap();
+    assert_eq!(report["outcome"], "success", "{report}");
+
+    // the second push starts where the first left the particle (the session keeps its state)
+    let here = s1["particles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .min_by(|a, b| distance(a, target).total_cmp(&distance(b, target)))
+        .unwrap();
+    let from = [here["x_m"].as_f64().unwrap(), here["y_m"].as_f64().unwrap()];
+    let back = [from[0], from[1] - 0.5e-6];
+    let body = format!(
+        r#"{{"particle_m": [{}, {}], "target_m": [{}, {}], "strategy": "force"}}"#,
+        from[0], from[1], back[0], back[1]
+    );
+    let live = push_live(addr, &body).await;
+    assert_eq!(live.last().unwrap()["type"], "done");
+    let s2 = state(addr);
+    let h = &s2["history"][1];
+    assert_eq!(h["strategy"], "force");
+    assert_eq!(h["outcome"], "success", "{h}");
+    let at_back = s2["particles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| distance(p, back))
+        .fold(f64::INFINITY, f64::min);
+    assert!(at_back <= tol, "{at_back:e} m");
+}
+
+#[test]
+fn foreign_hosts_and_origins_are_refused_and_bad_requests_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let addr = start(&[], dir.path(), Some(20.0));
+    // DNS rebinding: a page of another name resolving to loopback
+    let (code, body) = http(
+        addr,
+        "GET",
+        "/api/state",
+        &[("Host", "evil.example:80")],
+        "",
+    );
+    assert_eq!(code, 421, "{body}");
+    assert!(body.contains("evil.example"), "{body}");
+    // a cross-site request from another page in the browser
+    let (code, body) = http(
+        addr,
+        "POST",
+        "/api/stop",
+        &[("Origin", "http://evil.example")],
+        "",
+    );
+    assert_eq!(code, 403, "{body}");
+    let own = format!("http://{addr}");
+    let (code, _) = http(addr, "GET", "/api/state", &[("Origin", &own)], "");
+    assert_eq!(code, 200);
+    // malformed and impossible requests: the field and what is allowed
+    let (code, body) = http(addr, "POST", "/api/push", &[], "{\"particle_m\": 3}");
+    assert_eq!(code, 422, "{body}");
+    assert!(body.contains("particle_m"), "{body}");
+    let (code, body) = http(
+        addr,
+        "POST",
+        "/api/push",
+        &[],
+        r#"{"particle_m": [1e-6, 1e-6], "target_m": [1e-6, 2e-6], "strategy": "sideways"}"#,
+    );
+    assert_eq!(code, 422, "{body}");
+    assert!(
+        body.contains("sideways") && body.contains("height"),
+        "{body}"
+    );
+    let (code, body) = http(addr, "GET", "/runs/1/../../etc/passwd", &[], "");
+    assert_eq!(code, 404, "{body}");
+    let (code, body) = http(addr, "GET", "/runs/7/report.json", &[], "");
+    assert_eq!(code, 404, "{body}");
+
+    // a paced push runs long enough to be refused a second time and stopped
+    let s0 = state(addr);
+    let p = &s0["particles"][0];
+    let (x, y) = (p["x_m"].as_f64().unwrap(), p["y_m"].as_f64().unwrap());
+    let body = format!(
+        r#"{{"particle_m": [{x}, {y}], "target_m": [{x}, {}], "strategy": "height"}}"#,
+        y + 0.8e-6
+    );
+    let (code, text) = http(addr, "POST", "/api/push", &[], &body);
+    assert_eq!(code, 202, "{text}");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let (code, text) = http(addr, "POST", "/api/push", &[], &body);
+    assert_eq!(code, 409, "{text}");
+    let (code, text) = http(addr, "POST", "/api/stop", &[], "");
+    assert_eq!(code, 200, "{text}");
+    assert!(text.contains("true"), "{text}");
+    let s = wait_for_history(addr, 1, 120);
+    let h = &s["history"][0];
+    assert_eq!(h["outcome"], "stopped", "{h}");
+    assert!(!s["busy"].as_bool().unwrap());
+}

@@ -1,0 +1,208 @@
+//! The task page in a real browser (Debian's chromium through chromedriver, driven by
+//! fantoccini): the image loads, a click on the particle selects it, a click sets the target,
+//! Push runs the task with the force drawn live, and the page reports the result that the
+//! session's own re-image confirms.
+
+mod common;
+
+use common::*;
+use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
+use fantoccini::{ClientBuilder, Locator};
+use serde_json::json;
+use std::net::TcpListener;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+/// chromedriver on a free port, killed on drop.
+struct Driver(Child, u16);
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn chromedriver() -> Driver {
+    let port = TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let mut child = Command::new("chromedriver")
+        .arg(format!("--port={port}"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("chromedriver starts");
+    for _ in 0..100 {
+        if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
+            return Driver(child, port);
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    panic!("chromedriver did not listen on port {port}");
+}
+
+/// Clicks the page at viewport coordinates (x, y) px.
+async fn click_at(c: &fantoccini::Client, x: f64, y: f64) {
+    let mouse = MouseActions::new("mouse".to_string())
+        .then(PointerAction::MoveTo {
+            duration: None,
+            x,
+            y,
+        })
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(PointerAction::Up {
+            button: MOUSE_BUTTON_LEFT,
+        });
+    c.perform_actions(mouse).await.expect("click");
+}
+
+/// The viewport position of stage point (x, y) m on the image canvas.
+async fn on_image(c: &fantoccini::Client, x: f64, y: f64) -> (f64, f64) {
+    let v = c
+        .execute(
+            "const r = document.getElementById('image').getBoundingClientRect(); \
+             const p = window.nanopush.toCanvas(arguments[0], arguments[1]); \
+             return [r.left + p[0], r.top + p[1]];",
+            vec![json!(x), json!(y)],
+        )
+        .await
+        .expect("toCanvas");
+    (v[0].as_f64().unwrap(), v[1].as_f64().unwrap())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn click_particle_click_target_push_and_read_the_result() {
+    if !nanopush_testkit::program_runs("chromedriver", &["--version"])
+        || !nanopush_testkit::program_runs("chromium", &["--version"])
+    {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let addr = start(&[], &dir.path().join("runs"), Some(200.0));
+    let driver = chromedriver();
+    let profile = dir.path().join("chromium-profile");
+    let caps = json!({
+        "goog:chromeOptions": {
+            "binary": "/usr/bin/chromium",
+            "args": [
+                "--headless=new", "--no-sandbox", "--disable-gpu",
+                "--disable-background-networking", "--disable-component-update",
+                "--disable-sync", "--no-first-run", "--window-size=1320,900",
+                format!("--user-data-dir={}", profile.display()),
+            ],
+        }
+    });
+    let serde_json::Value::Object(caps) = caps else {
+        unreachable!()
+    };
+    let c = ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
+        .capabilities(caps)
+        .connect(&format!("http://127.0.0.1:{}", driver.1))
+        .await
+        .expect("a chromium session");
+    c.goto(&format!("http://{addr}/")).await.unwrap();
+    let status = c.find(Locator::Id("status")).await.unwrap();
+    for _ in 0..200 {
+        if status.attr("data-state").await.unwrap().as_deref() == Some("ready") {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    assert!(
+        status
+            .text()
+            .await
+            .unwrap()
+            .starts_with("ready: 1 particle"),
+        "{}",
+        status.text().await.unwrap()
+    );
+    let s = state(addr);
+    let tol = s["success_tolerance_m"].as_f64().unwrap();
+    let p = &s["particles"][0];
+    let (px, py) = (p["x_m"].as_f64().unwrap(), p["y_m"].as_f64().unwrap());
+    let target = [px, py + 0.8e-6];
+
+    // select the particle by clicking on it, then the target
+    let (x, y) = on_image(&c, px, py).await;
+    click_at(&c, x, y).await;
+    let selected = c.find(Locator::Id("sel-particle")).await.unwrap();
+    assert!(
+        selected.text().await.unwrap().starts_with("#0"),
+        "{}",
+        selected.text().await.unwrap()
+    );
+    let (x, y) = on_image(&c, target[0], target[1]).await;
+    click_at(&c, x, y).await;
+    let chosen = c
+        .execute("return window.nanopush.target;", vec![])
+        .await
+        .unwrap();
+    let chosen = [chosen[0].as_f64().unwrap(), chosen[1].as_f64().unwrap()];
+    // a click lands within a pixel of the canvas (~5 nm here) of where it was aimed
+    assert!(
+        (chosen[0] - target[0]).hypot(chosen[1] - target[1]) < 20e-9,
+        "{chosen:?}"
+    );
+    c.find(Locator::Id("push"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let result = c.find(Locator::Id("result")).await.unwrap();
+    let mut outcome = None;
+    for _ in 0..1200 {
+        outcome = result.attr("data-outcome").await.unwrap();
+        if outcome.is_some() {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    }
+    let png = c.screenshot().await.unwrap();
+    let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("web-after-push.png");
+    std::fs::write(&shot, png).unwrap();
+    assert_eq!(
+        outcome.as_deref(),
+        Some("success"),
+        "{} (screenshot {})",
+        result.text().await.unwrap(),
+        shot.display()
+    );
+    let err: f64 = result
+        .attr("data-final-error-m")
+        .await
+        .unwrap()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(err <= tol, "final error {err:e} m");
+    // the page plotted the live force: thousands of readings arrived over the WebSocket
+    let n = c
+        .execute("return window.nanopush.live.length;", vec![])
+        .await
+        .unwrap();
+    assert!(n.as_u64().unwrap() > 1000, "{n} live samples");
+    // the session's new image puts the particle at the chosen target
+    let after = state(addr);
+    let near = after["particles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            (p["x_m"].as_f64().unwrap() - chosen[0]).hypot(p["y_m"].as_f64().unwrap() - chosen[1])
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(near <= tol, "{near:e} m");
+    // the history lists the push with its files
+    let links = c.find_all(Locator::Css("#history a")).await.unwrap();
+    assert!(links.len() >= 3);
+    c.close().await.unwrap();
+}
