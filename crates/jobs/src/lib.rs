@@ -16,6 +16,7 @@ pub mod dataset;
 pub mod demo;
 pub mod forces;
 pub mod image;
+pub mod preview;
 pub mod progress;
 pub mod simulate;
 pub mod sweep;

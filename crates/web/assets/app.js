@@ -107,6 +107,14 @@ function drawImage() {
   ictx.lineWidth = 1;
   drawPlan(s);
   drawTip(s);
+  if (app.previewed && app.particle !== null) {
+    const [cx, cy] = app.toCanvas(app.previewed.final_particle_m[0], app.previewed.final_particle_m[1]);
+    const r = Math.max(4, app.state.particles[app.particle].radius_m * s);
+    ictx.strokeStyle = "#7bdff2"; ictx.setLineDash([2, 3]); ictx.lineWidth = 2;
+    ictx.beginPath(); ictx.arc(cx, cy, r, 0, 2 * Math.PI); ictx.stroke();
+    ictx.setLineDash([]); ictx.lineWidth = 1;
+    ictx.fillStyle = "#7bdff2"; ictx.fillText("preview", cx + r + 3, cy - 6);
+  }
   (app.predicted || []).forEach(([[x, y], sigma], i, all) => {
     const [cx, cy] = app.toCanvas(x, y);
     ictx.strokeStyle = "#ff9f1c"; ictx.setLineDash([3, 3]);
@@ -208,6 +216,12 @@ function drawForce() {
     c.beginPath(); c.moveTo(x, m.t); c.lineTo(x, H - m.b); c.stroke(); c.setLineDash([]);
     c.fillStyle = ev.colour; c.textAlign = "left"; c.fillText(ev.label, x + 3, m.t + 12);
   }
+  if (app.previewed && app.previewed.sliding_force_n !== null) {
+    const y = Y(f0 + app.previewed.sliding_force_n);
+    c.strokeStyle = "#7bdff2"; c.setLineDash([6, 3]);
+    c.beginPath(); c.moveTo(m.l, y); c.lineTo(W - m.r, y); c.stroke(); c.setLineDash([]);
+    c.fillStyle = "#3aa"; c.textAlign = "left"; c.fillText("predicted sliding force", m.l + 4, y - 3);
+  }
   c.strokeStyle = "#2a6fdb"; c.lineWidth = 1.2;
   for (const [s, f] of pts) { c.beginPath(); c.arc(X(s), Y(f), 0.9, 0, 2 * Math.PI); c.stroke(); }
   c.lineWidth = 1;
@@ -225,6 +239,7 @@ function updateControls() {
   $("sel-particle").textContent = app.particle === null ? "—" : `#${app.particle} at ${fmt([app.state.particles[app.particle].x_m, app.state.particles[app.particle].y_m])}`;
   $("sel-target").textContent = app.target ? fmt(app.target) : "—";
   $("push").disabled = busy || app.particle === null || !app.target;
+  $("preview").disabled = $("push").disabled;
   $("stop").disabled = !busy;
   $("reimage").disabled = busy;
   $("hint").textContent = app.particle === null ? "Click a particle to select it." : !app.target ? "Click the target point." : "Press Push (or click elsewhere to move the target).";
@@ -270,6 +285,7 @@ img.addEventListener("click", (ev) => {
   });
   if (best !== null && (app.particle === null || best !== app.particle)) { app.particle = best; app.target = null; }
   else if (app.particle !== null) app.target = [x, y];
+  app.previewed = null; $("preview-result").textContent = "";
   drawImage(); updateControls();
 });
 
@@ -322,7 +338,7 @@ async function finished(m) {
   res.dataset.outcome = h.outcome;
   await loadLandmarks(h.number);
   res.dataset.finalErrorM = h.final_error_m === null ? "" : String(h.final_error_m);
-  app.particle = null; app.target = null;
+  app.particle = null; app.target = null; app.previewed = null;
   drawImage(); updateControls();
 }
 
@@ -338,6 +354,25 @@ $("push").addEventListener("click", async () => {
   });
   if (!r.ok) { const e = await r.json(); $("result").className = "failure"; $("result").textContent = e.error; app.ws.close(); return; }
   app.state.busy = true; updateControls(); setStatus("pushing…", "busy");
+});
+
+$("preview").addEventListener("click", async () => {
+  const p = app.state.particles[app.particle];
+  const out = $("preview-result");
+  out.textContent = "simulating…";
+  const r = await fetch("/api/preview", {
+    method: "POST", headers: { "Content-Type": "application/json" },
+    body: JSON.stringify({ particle_m: [p.x_m, p.y_m], target_m: app.target, strategy: $("strategy").value }),
+  });
+  const v = await r.json();
+  if (!r.ok) { out.textContent = `preview: ${v.error}`; return; }
+  app.previewed = v;
+  const sliding = v.sliding_force_n === null ? "none (the tip climbs over)" : `${(v.sliding_force_n * 1e9).toFixed(1)} nN`;
+  out.textContent = `preview: ${v.outcome}, particle moves ${(v.particle_displacement_m * 1e9).toFixed(0)} nm, ` +
+    `peak force ${(v.peak_force_n * 1e9).toFixed(1)} nN, sliding force ${sliding}` +
+    (v.checks_hold ? "; design checks hold" : `; WARNING: ${v.warnings.join("; ")}`);
+  out.dataset.finalParticleM = JSON.stringify(v.final_particle_m);
+  drawImage(); drawForce();
 });
 
 $("stop").addEventListener("click", () => fetch("/api/stop", { method: "POST" }));

@@ -10,6 +10,8 @@
 //! HTTP API (JSON, SI units in every key):
 //! - `GET /api/state`: image, detections, tip, tolerances, history, `busy`;
 //! - `POST /api/push` `{particle_m, target_m, strategy}`: starts a push (409 while one runs);
+//! - `POST /api/preview` (the same body): the simulator's prediction of that push on the
+//!   current state (final particle position, peak and sliding force, design-check warnings);
 //! - `POST /api/stop`: stops the running push at its next control tick;
 //! - `POST /api/image`: a new image of the field;
 //! - `GET /api/live` (WebSocket): the running push's readings, `sample`/`scan`/`done`/`error`;
@@ -104,6 +106,7 @@ pub fn app(setup: &Setup, addr: SocketAddr, options: &ServeOptions) -> anyhow::R
         .route("/api/state", get(get_state))
         .route("/api/push", post(post_push))
         .route("/api/stop", post(post_stop))
+        .route("/api/preview", post(post_preview))
         .route("/api/image", post(post_image))
         .route("/api/live", get(get_live))
         .route("/runs/{n}/{file}", get(get_run_file))
@@ -245,6 +248,34 @@ async fn post_push(State(app): State<Shared>, body: axum::body::Bytes) -> Respon
         axum::Json(serde_json::json!({ "started": true })),
     )
         .into_response()
+}
+
+async fn post_preview(State(app): State<Shared>, body: axum::body::Bytes) -> Response {
+    let req: PushRequest = match serde_json::from_slice(&body) {
+        Ok(r) => r,
+        Err(e) => {
+            return error(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                format!("preview request: {e}"),
+            );
+        }
+    };
+    let worker = app.clone();
+    let result = tokio::task::spawn_blocking(move || match worker.session.try_lock() {
+        Ok(s) => s
+            .preview(&req)
+            .map_err(|e| (StatusCode::UNPROCESSABLE_ENTITY, e)),
+        Err(_) => Err((
+            StatusCode::CONFLICT,
+            anyhow::anyhow!("a push is running: preview after it"),
+        )),
+    })
+    .await;
+    match result {
+        Ok(Ok(p)) => axum::Json(p).into_response(),
+        Ok(Err((code, e))) => error(code, format!("{e:#}")),
+        Err(e) => error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
+    }
 }
 
 async fn post_stop(State(app): State<Shared>) -> Response {

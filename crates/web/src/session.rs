@@ -276,6 +276,28 @@ impl Session {
         Ok(summary)
     }
 
+    /// The simulator's prediction of `req` on the current image: the detection nearest the
+    /// requested particle, pushed to the target.
+    pub fn preview(&self, req: &PushRequest) -> anyhow::Result<nanopush_jobs::preview::Preview> {
+        let spec = req.spec()?;
+        let p = self
+            .particles
+            .iter()
+            .min_by(|a, b| {
+                let da = (a.x - req.particle_m[0]).hypot(a.y - req.particle_m[1]);
+                let db = (b.x - req.particle_m[0]).hypot(b.y - req.particle_m[1]);
+                da.total_cmp(&db)
+            })
+            .ok_or_else(|| anyhow::anyhow!("the image shows no particle to preview"))?;
+        nanopush_jobs::preview::preview(
+            self.sim.setup(),
+            [p.x, p.y],
+            p.radius,
+            req.target_m,
+            spec.strategy,
+        )
+    }
+
     /// Lifts the tip 1 µm above where it is (after a stop inside a push).
     fn retract(&mut self) -> anyhow::Result<()> {
         let mut inst = self.sim.instrument();

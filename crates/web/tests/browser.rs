@@ -151,6 +151,32 @@ async fn click_particle_click_target_push_and_read_the_result() {
         (chosen[0] - target[0]).hypot(chosen[1] - target[1]) < 20e-9,
         "{chosen:?}"
     );
+    // the preview: the simulator's push of the detected particle over the planned distance
+    c.find(Locator::Id("preview"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let preview = c.find(Locator::Id("preview-result")).await.unwrap();
+    let mut predicted = None;
+    for _ in 0..600 {
+        predicted = preview.attr("data-final-particle-m").await.unwrap();
+        if predicted.is_some() {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    }
+    let predicted: Vec<f64> = serde_json::from_str(&predicted.expect("a preview")).unwrap();
+    let planned = (chosen[0] - px).hypot(chosen[1] - py);
+    let off = (predicted[0] - chosen[0]).hypot(predicted[1] - chosen[1]);
+    // the open-loop model push lands short of T by the tip's sticking lag, a small part of d
+    assert!(
+        off < 0.15 * planned,
+        "preview {off:e} m from the target of a {planned:e} m push"
+    );
+    let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("web-plan.png");
+    std::fs::write(&shot, c.screenshot().await.unwrap()).unwrap();
     c.find(Locator::Id("push"))
         .await
         .unwrap()

@@ -1,0 +1,71 @@
+//! The simulator's prediction of one push on the current state, before it is made: the
+//! dynamic push of MODEL.md §6 for the detected particle and the planned distance, the
+//! closed-form sliding force (§6.5) and the design checks (seed 8, 9).
+
+use nanopush_physics::budget::ForceBudget;
+use nanopush_physics::params::{Setup, Strategy};
+use nanopush_physics::pushing::SteadyReport;
+use serde::Serialize;
+
+/// What the model expects of a planned push (SI units).
+#[derive(Debug, Clone, Serialize)]
+pub struct Preview {
+    /// The simulator's outcome (`moved`, `contact_lost`, ...).
+    pub outcome: String,
+    /// Where the particle ends, stage (x, y), m: P + displacement·û.
+    pub final_particle_m: [f64; 2],
+    /// Particle displacement along the push, m.
+    pub particle_displacement_m: f64,
+    /// Largest measured force of the simulated push, N.
+    pub peak_force_n: f64,
+    /// Measured force of steady sliding at the pushing height (closed form), N; None when the
+    /// tip climbs over the particle instead.
+    pub sliding_force_n: Option<f64>,
+    /// The design checks hold (no pick-up, pushable).
+    pub checks_hold: bool,
+    /// Why a check fails, one line each.
+    pub warnings: Vec<String>,
+}
+
+/// Predicts the push of the particle at `particle_m` with estimated radius `radius_m` (m) to
+/// `target_m` with `strategy`, on the scenario `base` (its tip, medium, lever, stage and push
+/// settings): the dynamic simulation over the planned distance |T − P|.
+pub fn preview(
+    base: &Setup,
+    particle_m: [f64; 2],
+    radius_m: f64,
+    target_m: [f64; 2],
+    strategy: Strategy,
+) -> anyhow::Result<Preview> {
+    let d = (target_m[0] - particle_m[0]).hypot(target_m[1] - particle_m[1]);
+    if !(d.is_finite() && d > 0.0) {
+        anyhow::bail!("target {target_m:?} m: must differ from the particle {particle_m:?} m");
+    }
+    if !(radius_m.is_finite() && radius_m > 0.0) {
+        anyhow::bail!("particle radius {radius_m:e} m: allowed a finite radius > 0");
+    }
+    let mut s = base.clone();
+    s.particle.radius = radius_m;
+    s.simulation.distance = d;
+    s.simulation.strategy = strategy;
+    let budget = ForceBudget::compute(&s);
+    let steady = SteadyReport::new(&s);
+    let result = nanopush_sim::simulate(&s)?;
+    let u = [
+        (target_m[0] - particle_m[0]) / d,
+        (target_m[1] - particle_m[1]) / d,
+    ];
+    let moved = result.summary.particle_displacement;
+    Ok(Preview {
+        outcome: result.summary.outcome.to_string(),
+        final_particle_m: [particle_m[0] + moved * u[0], particle_m[1] + moved * u[1]],
+        particle_displacement_m: moved,
+        peak_force_n: result.summary.peak_force,
+        sliding_force_n: steady
+            .sliding
+            .exists
+            .then_some(steady.sliding.measured_force),
+        checks_hold: budget.checks.no_pick_up && budget.checks.pushable,
+        warnings: budget.checks.failure_reasons.clone(),
+    })
+}
