@@ -54,20 +54,25 @@ function drawImage() {
   const f = frame();
   if (!f) return;
   const { im, s } = f;
-  const hs = im.heights_m;
-  let lo = Infinity, hi = -Infinity;
-  for (const v of hs) { if (v < lo) lo = v; if (v > hi) hi = v; }
-  const off = document.createElement("canvas");
-  off.width = im.xres; off.height = im.yres;
-  const octx = off.getContext("2d"), data = octx.createImageData(im.xres, im.yres);
-  for (let i = 0; i < im.yres; i++) {
-    for (let j = 0; j < im.xres; j++) {
-      const c = colour((hs[i * im.xres + j] - lo) / (hi - lo || 1));
-      const k = ((im.yres - 1 - i) * im.xres + j) * 4; // row 0 at the bottom
-      data.data[k] = c[0]; data.data[k + 1] = c[1]; data.data[k + 2] = c[2]; data.data[k + 3] = 255;
+  if (app.rendered !== im) {
+    // the colour-mapped image, built once per image
+    const hs = im.heights_m;
+    let lo = Infinity, hi = -Infinity;
+    for (const v of hs) { if (v < lo) lo = v; if (v > hi) hi = v; }
+    const off = document.createElement("canvas");
+    off.width = im.xres; off.height = im.yres;
+    const octx = off.getContext("2d"), data = octx.createImageData(im.xres, im.yres);
+    for (let i = 0; i < im.yres; i++) {
+      for (let j = 0; j < im.xres; j++) {
+        const c = colour((hs[i * im.xres + j] - lo) / (hi - lo || 1));
+        const k = ((im.yres - 1 - i) * im.xres + j) * 4; // row 0 at the bottom
+        data.data[k] = c[0]; data.data[k + 1] = c[1]; data.data[k + 2] = c[2]; data.data[k + 3] = 255;
+      }
     }
+    octx.putImageData(data, 0, 0);
+    app.rendered = im; app.offscreen = off; app.range = [lo, hi];
   }
-  octx.putImageData(data, 0, 0);
+  const off = app.offscreen, [lo, hi] = app.range;
   ictx.imageSmoothingEnabled = false;
   ictx.drawImage(off, f.x0, f.y0 - im.yreal_m * s, im.xreal_m * s, im.yreal_m * s);
   // axes in µm
@@ -169,19 +174,25 @@ function pushLine() {
   return { p: plan.p, u: [(plan.target[0] - plan.p[0]) / d, (plan.target[1] - plan.p[1]) / d], d, r: plan.r };
 }
 
-// the readings on the push corridor, as [travel along û from P (m), force (N)]
-function corridor() {
+// adds the readings on the push corridor to app.corr, as [travel along û from P (m), force (N)]
+function addToCorridor(t, f, stage) {
   const L = pushLine();
-  if (!L) return [];
+  if (!L) return;
   const back = L.r + app.state.tip_radius_m + app.state.clearance_m + 100e-9;
   const half = L.r + app.state.tip_radius_m + 50e-9;
-  const out = [];
-  for (const [, f, x, y] of app.live) {
-    const dx = x - L.p[0], dy = y - L.p[1];
+  for (let i = 0; i < t.length; i++) {
+    const dx = stage[i][0] - L.p[0], dy = stage[i][1] - L.p[1];
     const along = dx * L.u[0] + dy * L.u[1], across = -dx * L.u[1] + dy * L.u[0];
-    if (Math.abs(across) <= half && along >= -back && along <= L.d + L.r + 200e-9) out.push([along, f]);
+    if (Math.abs(across) <= half && along >= -back && along <= L.d + L.r + 200e-9) app.corr.push([along, f[i]]);
   }
-  return out;
+}
+function corridor() { return app.corr || []; }
+
+// draws at most once per animation frame, however often batches arrive
+function redraw() {
+  if (app.dirty) return;
+  app.dirty = true;
+  requestAnimationFrame(() => { app.dirty = false; drawForce(); drawImage(); });
 }
 
 function drawForce() {
@@ -222,9 +233,9 @@ function drawForce() {
     c.beginPath(); c.moveTo(m.l, y); c.lineTo(W - m.r, y); c.stroke(); c.setLineDash([]);
     c.fillStyle = "#3aa"; c.textAlign = "left"; c.fillText("predicted sliding force", m.l + 4, y - 3);
   }
-  c.strokeStyle = "#2a6fdb"; c.lineWidth = 1.2;
-  for (const [s, f] of pts) { c.beginPath(); c.arc(X(s), Y(f), 0.9, 0, 2 * Math.PI); c.stroke(); }
-  c.lineWidth = 1;
+  c.fillStyle = "#2a6fdb"; c.beginPath();
+  for (const [s, f] of pts) c.rect(X(s) - 0.8, Y(f) - 0.8, 1.6, 1.6);
+  c.fill();
 }
 
 function setStatus(text, state) {
@@ -265,7 +276,12 @@ function showHistory() {
 async function refresh() {
   const r = await fetch("/api/state");
   const s = await r.json();
-  if (s.busy && !s.image) { setStatus("pushing…", "busy"); return; }
+  if (s.busy && !s.image) {
+    // the first image, or a push holding the session: ask again shortly
+    setStatus(app.state ? "pushing…" : "imaging the field…", "busy");
+    setTimeout(refresh, 500);
+    return;
+  }
   app.state = s;
   app.tip = s.tip_m;
   if (app.particle !== null && app.particle >= s.particles.length) app.particle = null;
@@ -291,15 +307,22 @@ img.addEventListener("click", (ev) => {
 
 function openLive() {
   return new Promise((resolve) => {
-    const ws = new WebSocket(`ws://${location.host}/api/live`);
+    const ws = new WebSocket(`ws://${location.host}/ws`);
     ws.onopen = () => resolve(ws);
     ws.onmessage = (ev) => {
       const m = JSON.parse(ev.data);
-      if (m.type === "sample") {
-        app.live.push([m.t_s, m.force_n, m.stage_m[0], m.stage_m[1]]);
-        app.tip = m.stage_m;
-        if (app.live.length % 10 === 0) { drawForce(); drawImage(); }
+      if (m.type === "samples") {
+        if (m.first !== app.received) app.skipped += m.first - app.received;
+        for (let i = 0; i < m.t_s.length; i++) app.live.push([m.t_s[i], m.force_n[i]]);
+        addToCorridor(m.t_s, m.force_n, m.stage_m);
+        app.received = m.first + m.t_s.length;
+        app.updates += 1;
+        app.arrivals.push(performance.now());
+        app.tip = m.stage_m[m.stage_m.length - 1];
+        redraw();
       } else if (m.type === "done" || m.type === "error") {
+        app.sent = m.samples;
+        app.wall = (performance.now() - app.started) / 1000;
         ws.close();
         finished(m);
       }
@@ -345,6 +368,8 @@ async function finished(m) {
 $("push").addEventListener("click", async () => {
   const p = app.state.particles[app.particle];
   app.live = []; app.events = []; app.predicted = [];
+  app.corr = [];
+  app.received = 0; app.skipped = 0; app.updates = 0; app.started = performance.now(); app.arrivals = [];
   app.plan = { p: [p.x_m, p.y_m], target: app.target.slice(), r: p.radius_m };
   $("result").textContent = ""; $("result").className = "";
   app.ws = await openLive();

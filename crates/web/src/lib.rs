@@ -14,7 +14,9 @@
 //!   current state (final particle position, peak and sliding force, design-check warnings);
 //! - `POST /api/stop`: stops the running push at its next control tick;
 //! - `POST /api/image`: a new image of the field;
-//! - `GET /api/live` (WebSocket): the running push's readings, `sample`/`scan`/`done`/`error`;
+//! - `GET /ws` (WebSocket): the running push's readings in batches (`samples`, ~20 per
+//!   second, numbered so a skipped batch shows), `scan`, `done` (with the number of readings
+//!   sent), `error`;
 //! - `GET /runs/{n}/{file}`: the files of push n (`report.json`, `trace.csv`, images).
 //!
 //! The server binds to loopback unless told otherwise and answers only requests whose `Host`
@@ -88,17 +90,34 @@ pub fn allowed_hosts(addr: SocketAddr) -> Vec<String> {
     hosts
 }
 
+/// Largest request body, bytes (a push request is under 200).
+pub const MAX_BODY: usize = 16 * 1024;
+
 /// The application on `addr` (the address the listener is bound to) over a session of
-/// `setup`: the first image is taken before this returns.
+/// `setup`. It answers at once; the first image is taken on a thread of its own (the session
+/// is busy until it is there).
 pub fn app(setup: &Setup, addr: SocketAddr, options: &ServeOptions) -> anyhow::Result<Router> {
     let session = Session::new(setup, &options.out)?;
     let state = Arc::new(App {
         session: Mutex::new(session),
-        busy: AtomicBool::new(false),
+        busy: AtomicBool::new(true),
         stop: Arc::new(AtomicBool::new(false)),
-        live: Live::new(setup.push.control_interval),
+        live: Live::new(),
         pace: options.pace,
         hosts: allowed_hosts(addr),
+    });
+    let first = state.clone();
+    std::thread::spawn(move || {
+        let result = match first.session.lock() {
+            Ok(mut s) => s.take_image(),
+            Err(_) => Err(anyhow::anyhow!("the session was poisoned")),
+        };
+        first.busy.store(false, Ordering::SeqCst);
+        if let Err(e) = result {
+            first.live.send(&LiveMessage::Error {
+                message: format!("first image: {e:#}"),
+            });
+        }
     });
     Ok(Router::new()
         .route("/", get(|| asset("index.html".to_string())))
@@ -108,8 +127,9 @@ pub fn app(setup: &Setup, addr: SocketAddr, options: &ServeOptions) -> anyhow::R
         .route("/api/stop", post(post_stop))
         .route("/api/preview", post(post_preview))
         .route("/api/image", post(post_image))
-        .route("/api/live", get(get_live))
+        .route("/ws", get(get_live))
         .route("/runs/{n}/{file}", get(get_run_file))
+        .layer(axum::extract::DefaultBodyLimit::max(MAX_BODY))
         .layer(middleware::from_fn_with_state(state.clone(), check_origin))
         .with_state(state))
 }
@@ -192,7 +212,7 @@ async fn get_state(State(app): State<Shared>) -> Response {
     // a running push holds the session: answer from outside it
     match app.session.try_lock() {
         Ok(mut s) => axum::Json(s.view(busy)).into_response(),
-        Err(_) => axum::Json(serde_json::json!({ "busy": true })).into_response(),
+        Err(_) => axum::Json(serde_json::json!({ "busy": true, "image": null })).into_response(),
     }
 }
 
@@ -223,6 +243,7 @@ async fn post_push(State(app): State<Shared>, body: axum::body::Bytes) -> Respon
         return error(StatusCode::CONFLICT, "a push is running: stop it or wait");
     }
     let worker = app.clone();
+    app.live.reset();
     // the push is minutes of instrument time: it runs on its own thread, the page follows it
     // on the live channel
     std::thread::spawn(move || {
@@ -237,6 +258,7 @@ async fn post_push(State(app): State<Shared>, body: axum::body::Bytes) -> Respon
             Ok(summary) => worker.live.send(&LiveMessage::Done {
                 number: summary.number,
                 outcome: summary.outcome,
+                samples: worker.live.sent(),
             }),
             Err(e) => worker.live.send(&LiveMessage::Error {
                 message: format!("{e:#}"),

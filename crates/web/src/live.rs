@@ -10,14 +10,18 @@ use tokio::sync::broadcast;
 #[derive(Debug, Clone, Serialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum LiveMessage {
-    /// A reading of the instrument.
-    Sample {
-        /// Instrument time, s.
-        t_s: f64,
-        /// Measured stage position x, y, z, m.
-        stage_m: [f64; 3],
-        /// Measured normal force, N (not tared).
-        force_n: f64,
+    /// The readings since the last batch, in order (a batch at most every
+    /// [`BATCH_INTERVAL_S`] of wall time, so a page draws ~20 updates/s however fast the
+    /// instrument ticks).
+    Samples {
+        /// Index of the first reading in the push (0, 1, ...: a gap means skipped readings).
+        first: u64,
+        /// Instrument time of each reading, s.
+        t_s: Vec<f64>,
+        /// Measured stage position x, y, z of each reading, m.
+        stage_m: Vec<[f64; 3]>,
+        /// Measured normal force of each reading, N (not tared).
+        force_n: Vec<f64>,
     },
     /// The instrument took an image (the page shows it when the push ends).
     Scan {
@@ -30,6 +34,8 @@ pub enum LiveMessage {
         number: usize,
         /// How it ended.
         outcome: String,
+        /// Readings sent in all batches of the push.
+        samples: u64,
     },
     /// The push could not start or failed.
     Error {
@@ -43,18 +49,40 @@ pub enum LiveMessage {
 #[derive(Clone)]
 pub struct Live {
     tx: broadcast::Sender<String>,
-    /// Readings closer in instrument time than this are not sent, s.
-    min_interval_s: f64,
+    /// Readings sent since [`Live::reset`].
+    sent: Arc<std::sync::atomic::AtomicU64>,
 }
 
+/// Wall time between two batches of readings, s.
+pub const BATCH_INTERVAL_S: f64 = 0.05;
+
 /// Messages kept for a lagging page.
-pub const CAPACITY: usize = 4096;
+pub const CAPACITY: usize = 1024;
+
+impl Default for Live {
+    fn default() -> Self {
+        Self::new()
+    }
+}
 
 impl Live {
-    /// A channel that sends a reading at most every `min_interval_s` of instrument time.
-    pub fn new(min_interval_s: f64) -> Self {
+    /// A channel with no receiver yet.
+    pub fn new() -> Self {
         let (tx, _) = broadcast::channel(CAPACITY);
-        Self { tx, min_interval_s }
+        Self {
+            tx,
+            sent: Arc::default(),
+        }
+    }
+
+    /// Starts counting the readings of a new push.
+    pub fn reset(&self) {
+        self.sent.store(0, Ordering::SeqCst);
+    }
+
+    /// Readings sent since [`Live::reset`].
+    pub fn sent(&self) -> u64 {
+        self.sent.load(Ordering::SeqCst)
     }
 
     /// A new receiver (one per open page).
@@ -77,7 +105,9 @@ pub struct Tap<'a> {
     inner: &'a mut dyn Instrument,
     live: Live,
     stop: Arc<AtomicBool>,
-    last_sent_s: f64,
+    /// Readings not sent yet, and the index of the first of them.
+    batch: (u64, Vec<f64>, Vec<[f64; 3]>, Vec<f64>),
+    last_sent: std::time::Instant,
     /// Instrument seconds per wall-clock second at most (None: as fast as it computes), and
     /// the start of the pacing (wall clock, instrument time).
     pace: Option<(f64, std::time::Instant, f64)>,
@@ -97,9 +127,41 @@ impl<'a> Tap<'a> {
             inner,
             live,
             stop,
-            last_sent_s: f64::NEG_INFINITY,
+            batch: (0, Vec::new(), Vec::new(), Vec::new()),
+            last_sent: std::time::Instant::now(),
             pace: pace.map(|p| (p, std::time::Instant::now(), t0)),
         }
+    }
+}
+
+impl Tap<'_> {
+    /// Sends the readings not sent yet as one batch.
+    pub fn flush(&mut self) {
+        let (first, t, stage, force) = &mut self.batch;
+        if t.is_empty() {
+            return;
+        }
+        let n = t.len() as u64;
+        self.live.send(&LiveMessage::Samples {
+            first: *first,
+            t_s: std::mem::take(t),
+            stage_m: std::mem::take(stage),
+            force_n: std::mem::take(force),
+        });
+        *first += n;
+        self.live.sent.fetch_add(n, Ordering::SeqCst);
+        self.last_sent = std::time::Instant::now();
+    }
+
+    /// Readings taken so far (sent or pending).
+    pub fn count(&self) -> u64 {
+        self.batch.0 + self.batch.1.len() as u64
+    }
+}
+
+impl Drop for Tap<'_> {
+    fn drop(&mut self) {
+        self.flush();
     }
 }
 
@@ -127,18 +189,17 @@ impl Instrument for Tap<'_> {
                 std::thread::sleep(wait);
             }
         }
-        if r.t - self.last_sent_s >= self.live.min_interval_s {
-            self.last_sent_s = r.t;
-            self.live.send(&LiveMessage::Sample {
-                t_s: r.t,
-                stage_m: r.stage,
-                force_n: r.force,
-            });
+        self.batch.1.push(r.t);
+        self.batch.2.push(r.stage);
+        self.batch.3.push(r.force);
+        if self.last_sent.elapsed().as_secs_f64() >= BATCH_INTERVAL_S {
+            self.flush();
         }
         Ok(r)
     }
 
     fn scan(&mut self, request: &ScanRequest) -> Result<Scan, InstrumentError> {
+        self.flush();
         let s = self.inner.scan(request)?;
         self.live.send(&LiveMessage::Scan { t_s: s.t_end });
         Ok(s)

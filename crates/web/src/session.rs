@@ -164,11 +164,11 @@ pub struct Session {
 
 impl Session {
     /// A session on the simulated AFM of `setup` (random draws from its `simulation.seed`),
-    /// writing each push's files under `out/push-NNN/`; takes the first image.
+    /// writing each push's files under `out/push-NNN/`; no image yet ([`Session::take_image`]).
     pub fn new(setup: &Setup, out: &Path) -> anyhow::Result<Self> {
         let sim = SimSession::new(setup, setup.simulation.seed, None)?;
         let tip_m = sim.start_m();
-        let mut s = Self {
+        let s = Self {
             tip_m,
             sim,
             image: None,
@@ -176,7 +176,6 @@ impl Session {
             history: Vec::new(),
             out: out.to_path_buf(),
         };
-        s.take_image()?;
         Ok(s)
     }
 

@@ -10,7 +10,7 @@ use std::net::SocketAddr;
 
 /// The live messages of one push: connects, starts the push with `body`, reads until `done`.
 async fn push_live(addr: SocketAddr, body: &str) -> Vec<serde_json::Value> {
-    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/api/live"))
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws"))
         .await
         .expect("the live channel accepts a WebSocket");
     let body = body.to_string();
@@ -41,7 +41,7 @@ fn distance(a: &serde_json::Value, b: [f64; 2]) -> f64 {
 async fn a_push_seen_live_and_a_second_from_where_the_first_left_the_particle() {
     let dir = tempfile::tempdir().unwrap();
     let addr = start(&[], dir.path(), None);
-    let s0 = state(addr);
+    let s0 = wait_for_image(addr, 600);
     let tol = s0["success_tolerance_m"].as_f64().unwrap();
     let p0 = &s0["particles"][0];
     let start_p = [p0["x_m"].as_f64().unwrap(), p0["y_m"].as_f64().unwrap()];
@@ -51,23 +51,31 @@ async fn a_push_seen_live_and_a_second_from_where_the_first_left_the_particle() 
         start_p[0], start_p[1], target[0], target[1]
     );
     let live = push_live(addr, &body).await;
-    let samples: Vec<&serde_json::Value> = live.iter().filter(|m| m["type"] == "sample").collect();
-    // the task runs minutes of instrument time at a 1 ms control interval; an unpaced push
-    // outruns the socket, whose receiver then skips what it missed (the push never waits)
-    assert!(samples.len() > 1_000, "{} live samples", samples.len());
-    let t: Vec<f64> = samples.iter().map(|m| m["t_s"].as_f64().unwrap()).collect();
+    // batches numbered without gaps: every reading of the push reached this client
+    let mut next = 0;
+    let (mut t, mut f) = (Vec::new(), Vec::new());
+    for m in live.iter().filter(|m| m["type"] == "samples") {
+        assert_eq!(m["first"].as_u64().unwrap(), next, "a batch was skipped");
+        let ts = m["t_s"].as_array().unwrap();
+        next += ts.len() as u64;
+        t.extend(ts.iter().map(|v| v.as_f64().unwrap()));
+        f.extend(
+            m["force_n"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap()),
+        );
+    }
+    let done = live.last().unwrap();
+    assert_eq!(done["samples"].as_u64().unwrap(), next);
+    // the task runs minutes of instrument time at a 1 ms control interval
+    assert!(t.len() > 10_000, "{} live readings", t.len());
     assert!(t.windows(2).all(|w| w[1] > w[0]), "live time advances");
     // the push's force reaches the contact range (tens of nN) somewhere in the stream
-    let f_max = samples
-        .iter()
-        .map(|m| m["force_n"].as_f64().unwrap())
-        .fold(f64::MIN, f64::max);
-    let f_min = samples
-        .iter()
-        .map(|m| m["force_n"].as_f64().unwrap())
-        .fold(f64::MAX, f64::min);
+    let f_max = f.iter().copied().fold(f64::MIN, f64::max);
+    let f_min = f.iter().copied().fold(f64::MAX, f64::min);
     assert!(f_max - f_min > 10e-9, "force range {f_min:e}..{f_max:e} N");
-    let done = live.last().unwrap();
     assert_eq!(done["type"], "done", "{done}");
     let s1 = state(addr);
     let h = &s1["history"][0];
@@ -122,7 +130,15 @@ async fn a_push_seen_live_and_a_second_from_where_the_first_left_the_particle() 
 #[test]
 fn foreign_hosts_and_origins_are_refused_and_bad_requests_named() {
     let dir = tempfile::tempdir().unwrap();
+    let t0 = std::time::Instant::now();
     let addr = start(&[], dir.path(), Some(20.0));
+    // the server answers at once; the first image follows on its own thread
+    let (code, _) = http(addr, "GET", "/", &[], "");
+    assert_eq!(code, 200);
+    let cold = t0.elapsed().as_secs_f64();
+    eprintln!("BENCH page served {cold:.3} s after a cold start");
+    assert!(cold < 1.0, "{cold} s");
+    wait_for_image(addr, 600);
     // DNS rebinding: a page of another name resolving to loopback
     let (code, body) = http(
         addr,
@@ -142,6 +158,26 @@ fn foreign_hosts_and_origins_are_refused_and_bad_requests_named() {
         "",
     );
     assert_eq!(code, 403, "{body}");
+    // a cross-site WebSocket: the upgrade is refused before any message
+    let rt = tokio::runtime::Runtime::new().unwrap();
+    let mut req = tokio_tungstenite::tungstenite::client::IntoClientRequest::into_client_request(
+        format!("ws://{addr}/ws"),
+    )
+    .unwrap();
+    req.headers_mut()
+        .insert("Origin", "http://evil.example".parse().unwrap());
+    let refused = rt.block_on(tokio_tungstenite::connect_async(req));
+    match refused {
+        Err(tokio_tungstenite::tungstenite::Error::Http(r)) => assert_eq!(r.status(), 403),
+        other => panic!(
+            "a cross-origin WebSocket was not refused: {:?}",
+            other.map(|_| ())
+        ),
+    }
+    // an oversized body
+    let big = format!("{{\"strategy\": \"{}\"}}", "x".repeat(100_000));
+    let (code, _) = http(addr, "POST", "/api/push", &[], &big);
+    assert_eq!(code, 413);
     let own = format!("http://{addr}");
     let (code, _) = http(addr, "GET", "/api/state", &[("Origin", &own)], "");
     assert_eq!(code, 200);

@@ -85,7 +85,7 @@ async fn click_particle_click_target_push_and_read_the_result() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let addr = start(&[], &dir.path().join("runs"), Some(200.0));
+    let addr = start(&[], &dir.path().join("runs"), Some(20.0));
     let driver = chromedriver();
     let profile = dir.path().join("chromium-profile");
     let caps = json!({
@@ -107,9 +107,22 @@ async fn click_particle_click_target_push_and_read_the_result() {
         .connect(&format!("http://127.0.0.1:{}", driver.1))
         .await
         .expect("a chromium session");
+    let t0 = std::time::Instant::now();
     c.goto(&format!("http://{addr}/")).await.unwrap();
     let status = c.find(Locator::Id("status")).await.unwrap();
-    for _ in 0..200 {
+    // interactive: the page has asked the server and says what it is doing
+    while status.text().await.unwrap() == "loading…" {
+        assert!(
+            t0.elapsed().as_secs_f64() < 5.0,
+            "the page did not load in 5 s"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    eprintln!(
+        "BENCH page interactive {:.3} s after navigation to a cold server",
+        t0.elapsed().as_secs_f64()
+    );
+    for _ in 0..2400 {
         if status.attr("data-state").await.unwrap().as_deref() == Some("ready") {
             break;
         }
@@ -124,7 +137,7 @@ async fn click_particle_click_target_push_and_read_the_result() {
         "{}",
         status.text().await.unwrap()
     );
-    let s = state(addr);
+    let s = wait_for_image(addr, 600);
     let tol = s["success_tolerance_m"].as_f64().unwrap();
     let p = &s["particles"][0];
     let (px, py) = (p["x_m"].as_f64().unwrap(), p["y_m"].as_f64().unwrap());
@@ -210,12 +223,36 @@ async fn click_particle_click_target_push_and_read_the_result() {
         .parse()
         .unwrap();
     assert!(err <= tol, "final error {err:e} m");
-    // the page plotted the live force: thousands of readings arrived over the WebSocket
-    let n = c
-        .execute("return window.nanopush.live.length;", vec![])
+    // the page plotted the live force: every reading of the push arrived, in batches at the
+    // rate a browser draws smoothly
+    let live = c
+        .execute(
+            "const a = window.nanopush; const d = []; \
+             for (let i = 1; i < a.arrivals.length; i++) d.push(a.arrivals[i] - a.arrivals[i - 1]); \
+             d.sort((x, y) => x - y); \
+             return [a.live.length, a.sent, a.skipped, a.updates, d.length ? d[d.length >> 1] : null];",
+            vec![],
+        )
         .await
         .unwrap();
-    assert!(n.as_u64().unwrap() > 1000, "{n} live samples");
+    let (n, sent, skipped, updates) = (
+        live[0].as_u64().unwrap(),
+        live[1].as_u64().unwrap(),
+        live[2].as_u64().unwrap(),
+        live[3].as_u64().unwrap(),
+    );
+    let median_gap_ms = live[4].as_f64().unwrap();
+    eprintln!(
+        "BENCH live: {n} readings in {updates} updates, median gap {median_gap_ms:.1} ms ({:.1} updates/s), {skipped} skipped",
+        1000.0 / median_gap_ms
+    );
+    assert!(n > 1000, "{n} live readings");
+    assert_eq!(n, sent, "the page received every reading the push sent");
+    assert_eq!(skipped, 0);
+    assert!(
+        median_gap_ms <= 50.0 + 15.0,
+        "median {median_gap_ms} ms between updates"
+    );
     // the session's new image puts the particle at the chosen target
     let after = state(addr);
     let near = after["particles"]

@@ -85,6 +85,18 @@ pub fn state(addr: SocketAddr) -> serde_json::Value {
     serde_json::from_str(&body).expect("state is JSON")
 }
 
+/// Polls the state until the session has its first image (at most `secs` s).
+pub fn wait_for_image(addr: SocketAddr, secs: u64) -> serde_json::Value {
+    for _ in 0..secs * 4 {
+        let s = state(addr);
+        if !s["image"].is_null() && !s["busy"].as_bool().unwrap_or(true) {
+            return s;
+        }
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    panic!("no first image after {secs} s");
+}
+
 /// Polls the state until the session's history has `n` pushes (at most `secs` s).
 pub fn wait_for_history(addr: SocketAddr, n: usize, secs: u64) -> serde_json::Value {
     for _ in 0..secs * 4 {
