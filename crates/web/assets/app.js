@@ -233,9 +233,20 @@ function drawForce() {
     c.beginPath(); c.moveTo(m.l, y); c.lineTo(W - m.r, y); c.stroke(); c.setLineDash([]);
     c.fillStyle = "#3aa"; c.textAlign = "left"; c.fillText("predicted sliding force", m.l + 4, y - 3);
   }
-  c.fillStyle = "#2a6fdb"; c.beginPath();
-  for (const [s, f] of pts) c.rect(X(s) - 0.8, Y(f) - 0.8, 1.6, 1.6);
-  c.fill();
+  // one vertical stroke per pixel column from the least to the largest force in it: the
+  // same picture as every point, at a cost that does not grow with the trace
+  const cols = Math.ceil(W - m.l - m.r) + 1, lo = new Float64Array(cols).fill(Infinity), hi = new Float64Array(cols).fill(-Infinity);
+  for (const [s, f] of pts) {
+    const k = Math.round(X(s) - m.l);
+    if (f < lo[k]) lo[k] = f;
+    if (f > hi[k]) hi[k] = f;
+  }
+  c.strokeStyle = "#2a6fdb"; c.lineWidth = 1.6; c.beginPath();
+  for (let k = 0; k < cols; k++) {
+    if (lo[k] > hi[k]) continue;
+    c.moveTo(m.l + k, Y(lo[k]) + 0.8); c.lineTo(m.l + k, Y(hi[k]) - 0.8);
+  }
+  c.stroke(); c.lineWidth = 1;
 }
 
 function setStatus(text, state) {
