@@ -233,20 +233,16 @@ function drawForce() {
     c.beginPath(); c.moveTo(m.l, y); c.lineTo(W - m.r, y); c.stroke(); c.setLineDash([]);
     c.fillStyle = "#3aa"; c.textAlign = "left"; c.fillText("predicted sliding force", m.l + 4, y - 3);
   }
-  // one vertical stroke per pixel column from the least to the largest force in it: the
-  // same picture as every point, at a cost that does not grow with the trace
-  const cols = Math.ceil(W - m.l - m.r) + 1, lo = new Float64Array(cols).fill(Infinity), hi = new Float64Array(cols).fill(-Infinity);
+  // each reading marks its pixel; the marked pixels are drawn once: the same picture as
+  // every point, at a cost that does not grow with the trace
+  const cols = Math.ceil(W) + 1, rows = Math.ceil(H) + 1, hit = new Uint8Array(cols * rows);
   for (const [s, f] of pts) {
-    const k = Math.round(X(s) - m.l);
-    if (f < lo[k]) lo[k] = f;
-    if (f > hi[k]) hi[k] = f;
+    const x = Math.round(X(s)), y = Math.round(Y(f));
+    if (x >= 0 && x < cols && y >= 0 && y < rows) hit[y * cols + x] = 1;
   }
-  c.strokeStyle = "#2a6fdb"; c.lineWidth = 1.6; c.beginPath();
-  for (let k = 0; k < cols; k++) {
-    if (lo[k] > hi[k]) continue;
-    c.moveTo(m.l + k, Y(lo[k]) + 0.8); c.lineTo(m.l + k, Y(hi[k]) - 0.8);
-  }
-  c.stroke(); c.lineWidth = 1;
+  c.fillStyle = "#2a6fdb"; c.beginPath();
+  for (let k = 0; k < hit.length; k++) if (hit[k]) c.rect((k % cols) - 1, Math.floor(k / cols) - 1, 2, 2);
+  c.fill();
 }
 
 function setStatus(text, state) {
