@@ -29,6 +29,28 @@ pub struct ParkSettings {
     pub tolerance: f64,
 }
 
+impl ParkSettings {
+    /// The task's park settings: `controller.contact_threshold`, `park_step`, `park_search`,
+    /// `park_offset`, `tare_samples`, `travel_speed` (retraction), `settle_tolerance`, with
+    /// the instrument's lever stiffness and tip radius.
+    pub fn from_params(
+        p: &nanopush_physics::params::ControllerParams,
+        caps: &nanopush_instrument::Capabilities,
+    ) -> Self {
+        Self {
+            threshold: p.contact_threshold,
+            step: p.park_step,
+            search: p.park_search,
+            offset: p.park_offset,
+            tare_samples: p.tare_samples as usize,
+            lever_stiffness: caps.lever_stiffness,
+            tip_radius: caps.tip_radius,
+            retract_speed: p.travel_speed,
+            tolerance: p.settle_tolerance,
+        }
+    }
+}
+
 /// Where the substrate is, as auto-parking found it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Park {

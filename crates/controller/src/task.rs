@@ -264,17 +264,7 @@ struct Ctx<'p> {
 
 impl Ctx<'_> {
     fn park_settings(&self) -> ParkSettings {
-        ParkSettings {
-            threshold: self.p.contact_threshold,
-            step: self.p.park_step,
-            search: self.p.park_search,
-            offset: self.p.park_offset,
-            tare_samples: self.p.tare_samples as usize,
-            lever_stiffness: self.caps.lever_stiffness,
-            tip_radius: self.caps.tip_radius,
-            retract_speed: self.p.travel_speed,
-            tolerance: self.p.settle_tolerance,
-        }
+        ParkSettings::from_params(self.p, &self.caps)
     }
 
     fn scan_at<I: Instrument>(

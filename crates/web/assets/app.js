@@ -260,6 +260,7 @@ function updateControls() {
   $("preview").disabled = $("push").disabled;
   $("stop").disabled = !busy;
   $("reimage").disabled = busy;
+  $("park").disabled = busy;
   $("hint").textContent = app.particle === null ? "Click a particle to select it." : !app.target ? "Click the target point." : "Press Push (or click elsewhere to move the target).";
 }
 
@@ -288,6 +289,10 @@ async function refresh() {
     setStatus(app.state ? "pushing…" : "imaging the field…", "busy");
     setTimeout(refresh, 500);
     return;
+  }
+  if (!app.state && s.image) {
+    $("scan-size").value = (s.image.xreal_m * 1e6).toFixed(2);
+    $("scan-pixels").value = s.image.xres;
   }
   app.state = s;
   app.tip = s.tip_m;
@@ -409,11 +414,18 @@ $("preview").addEventListener("click", async () => {
 
 $("stop").addEventListener("click", () => fetch("/api/stop", { method: "POST" }));
 $("clear").addEventListener("click", () => { app.particle = null; app.target = null; drawImage(); updateControls(); });
-$("reimage").addEventListener("click", async () => {
-  setStatus("imaging…", "busy");
-  const r = await fetch("/api/image", { method: "POST" });
-  if (r.ok) await refresh(); else { const e = await r.json(); setStatus(e.error, "error"); }
-});
+// Scan and Park answer with the new state, or an error shown in the status line
+async function instrumentWork(path, body, what) {
+  setStatus(`${what}…`, "busy");
+  const r = await fetch(path, { method: "POST", headers: { "Content-Type": "application/json" }, body });
+  if (r.ok) { app.previewed = null; await refresh(); } else { const e = await r.json(); setStatus(`${what}: ${e.error}`, "error"); }
+}
+$("reimage").addEventListener("click", () => instrumentWork("/api/image", JSON.stringify({
+  size_m: Number($("scan-size").value) * 1e-6,
+  pixels: Math.round(Number($("scan-pixels").value)),
+  pixel_time_s: Number($("scan-dwell").value) * 1e-3,
+}), "scanning"));
+$("park").addEventListener("click", () => instrumentWork("/api/park", "", "parking"));
 
 drawForce();
 refresh();

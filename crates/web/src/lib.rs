@@ -13,7 +13,9 @@
 //! - `POST /api/preview` (the same body): the simulator's prediction of that push on the
 //!   current state (final particle position, peak and sliding force, design-check warnings);
 //! - `POST /api/stop`: stops the running push at its next control tick;
-//! - `POST /api/image`: a new image of the field;
+//! - `POST /api/image` `{centre_m, size_m, pixels, pixel_time_s}` (each optional): a new
+//!   image;
+//! - `POST /api/park`: auto-park where the tip is;
 //! - `GET /ws` (WebSocket): the running push's readings in batches (`samples`, ~20 per
 //!   second, numbered so a skipped batch shows), `scan`, `done` (with the number of readings
 //!   sent), `error`;
@@ -127,6 +129,7 @@ pub fn app(setup: &Setup, addr: SocketAddr, options: &ServeOptions) -> anyhow::R
         .route("/api/stop", post(post_stop))
         .route("/api/preview", post(post_preview))
         .route("/api/image", post(post_image))
+        .route("/api/park", post(post_park))
         .route("/ws", get(get_live))
         .route("/runs/{n}/{file}", get(get_run_file))
         .layer(axum::extract::DefaultBodyLimit::max(MAX_BODY))
@@ -308,13 +311,58 @@ async fn post_stop(State(app): State<Shared>) -> Response {
     axum::Json(serde_json::json!({ "stopping": running })).into_response()
 }
 
-async fn post_image(State(app): State<Shared>) -> Response {
-    if app.busy.load(Ordering::SeqCst) {
-        return error(StatusCode::CONFLICT, "a push is running: stop it or wait");
+async fn post_image(State(app): State<Shared>, body: axum::body::Bytes) -> Response {
+    let settings: session::ScanSettings = if body.is_empty() {
+        Default::default()
+    } else {
+        match serde_json::from_slice(&body) {
+            Ok(s) => s,
+            Err(e) => {
+                return error(
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    format!(
+                        "scan request: {e}; expected {{\"centre_m\": [x, y], \"size_m\", \
+                         \"pixels\", \"pixel_time_s\"}}, each optional"
+                    ),
+                );
+            }
+        }
+    };
+    if let Err(e) = settings.check() {
+        return error(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            format!("scan request: {e}"),
+        );
+    }
+    instrument_work(app, move |s| s.scan(&settings)).await
+}
+
+async fn post_park(State(app): State<Shared>) -> Response {
+    instrument_work(app, |s| s.park().map(|_| ())).await
+}
+
+/// Runs `work` on the session (not during a push) and answers with the new state.
+async fn instrument_work(
+    app: Shared,
+    work: impl FnOnce(&mut Session) -> anyhow::Result<()> + Send + 'static,
+) -> Response {
+    if app
+        .busy
+        .compare_exchange(false, true, Ordering::SeqCst, Ordering::SeqCst)
+        .is_err()
+    {
+        return error(
+            StatusCode::CONFLICT,
+            "the instrument is busy: stop the push or wait",
+        );
     }
     let worker = app.clone();
     let result = tokio::task::spawn_blocking(move || match worker.session.lock() {
-        Ok(mut s) => s.take_image().map(|_| s.view(false)),
+        Ok(mut s) => {
+            let r = work(&mut s).map(|_| s.view(false));
+            worker.busy.store(false, Ordering::SeqCst);
+            r
+        }
         Err(_) => Err(anyhow::anyhow!(
             "the session was poisoned by an earlier failure"
         )),

@@ -98,6 +98,46 @@ pub struct PushSummary {
     pub message: Option<String>,
 }
 
+/// A scan the page asks for; what is left out takes the task's image setting.
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScanSettings {
+    /// Centre of the frame, stage (x, y), m (default: the sample field's centre).
+    pub centre_m: Option<[f64; 2]>,
+    /// Frame side, m: 100 nm to 100 µm.
+    pub size_m: Option<f64>,
+    /// Pixels per line (the frame is N×N): 8 to 512.
+    pub pixels: Option<usize>,
+    /// Dwell per pixel and direction, s: 10 µs to 1 s.
+    pub pixel_time_s: Option<f64>,
+}
+
+impl ScanSettings {
+    /// Each given field within its allowed range.
+    pub fn check(&self) -> anyhow::Result<()> {
+        let within = |name: &str, v: f64, lo: f64, hi: f64, allowed: &str| {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                anyhow::bail!("{name} = {v}: allowed {allowed}");
+            }
+            Ok(())
+        };
+        if let Some(c) = self.centre_m {
+            within("centre_m[0]", c[0], -1e-3, 1e-3, "-1e-3 to 1e-3 m")?;
+            within("centre_m[1]", c[1], -1e-3, 1e-3, "-1e-3 to 1e-3 m")?;
+        }
+        if let Some(v) = self.size_m {
+            within("size_m", v, 100e-9, 100e-6, "1e-7 to 1e-4 m")?;
+        }
+        if let Some(n) = self.pixels {
+            within("pixels", n as f64, 8.0, 512.0, "8 to 512 pixels per line")?;
+        }
+        if let Some(v) = self.pixel_time_s {
+            within("pixel_time_s", v, 10e-6, 1.0, "1e-5 to 1 s")?;
+        }
+        Ok(())
+    }
+}
+
 /// What the page asks to push.
 #[derive(Debug, Clone, Deserialize)]
 pub struct PushRequest {
@@ -182,14 +222,22 @@ impl Session {
     /// Images the sample field's centre at the current (safe) height with the task's image
     /// settings (`controller.image_size`, `image_pixels`, `image_pixel_time`).
     pub fn take_image(&mut self) -> anyhow::Result<()> {
+        self.scan(&ScanSettings::default())
+    }
+
+    /// Images with `settings` (each field, when given, replaces the task's image setting).
+    pub fn scan(&mut self, settings: &ScanSettings) -> anyhow::Result<()> {
         let c = &self.sim.setup().controller;
         let field = self.sim.afm().sample().field_size;
         let request = ScanRequest {
-            centre: [field[0] / 2.0, field[1] / 2.0],
-            size: c.image_size,
-            pixels: c.image_pixels as usize,
-            pixel_time: c.image_pixel_time,
+            centre: settings
+                .centre_m
+                .unwrap_or([field[0] / 2.0, field[1] / 2.0]),
+            size: settings.size_m.unwrap_or(c.image_size),
+            pixels: settings.pixels.unwrap_or(c.image_pixels as usize),
+            pixel_time: settings.pixel_time_s.unwrap_or(c.image_pixel_time),
         };
+        settings.check()?;
         let scan = self.sim.instrument().scan(&request)?;
         self.tip_m = [
             scan.request.centre[0],
@@ -295,6 +343,25 @@ impl Session {
             req.target_m,
             spec.strategy,
         )
+    }
+
+    /// Auto-parks where the tip is (MODEL.md §5.4: tare, approach to the contact threshold,
+    /// retract to the park offset) with the task's park settings.
+    pub fn park(&mut self) -> anyhow::Result<nanopush_controller::park::Park> {
+        let p = self.sim.setup().controller.clone();
+        let interval = self.sim.setup().push.control_interval;
+        let mut inst = self.sim.instrument();
+        let caps = inst.capabilities();
+        let mut probe = nanopush_controller::probe::Probe::start(&mut inst, interval)?;
+        let park = nanopush_controller::park::auto_park(
+            &mut probe,
+            &nanopush_controller::park::ParkSettings::from_params(&p, &caps),
+        )?;
+        let tip = probe.last.stage_m;
+        drop(probe);
+        drop(inst);
+        self.tip_m = tip;
+        Ok(park)
     }
 
     /// Lifts the tip 1 µm above where it is (after a stop inside a push).

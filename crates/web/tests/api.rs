@@ -223,3 +223,43 @@ fn foreign_hosts_and_origins_are_refused_and_bad_requests_named() {
     assert_eq!(h["outcome"], "stopped", "{h}");
     assert!(!s["busy"].as_bool().unwrap());
 }
+
+#[test]
+fn scan_settings_are_bounded_and_park_finds_the_substrate() {
+    let dir = tempfile::tempdir().unwrap();
+    let addr = start(&[], dir.path(), None);
+    wait_for_image(addr, 600);
+    let (code, body) = http(addr, "POST", "/api/image", &[], r#"{"pixels": 100000}"#);
+    assert_eq!(code, 422, "{body}");
+    assert!(body.contains("pixels") && body.contains("512"), "{body}");
+    let (code, body) = http(addr, "POST", "/api/image", &[], r#"{"zoom": 2}"#);
+    assert_eq!(code, 422, "{body}");
+    assert!(body.contains("zoom"), "{body}");
+    // a smaller, finer frame: the particle is still found, with the requested pixel count
+    let (code, body) = http(
+        addr,
+        "POST",
+        "/api/image",
+        &[],
+        r#"{"size_m": 1.5e-6, "pixels": 40, "pixel_time_s": 0.005}"#,
+    );
+    assert_eq!(code, 200, "{body}");
+    let s: serde_json::Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(s["image"]["xres"], 40);
+    assert!((s["image"]["xreal_m"].as_f64().unwrap() - 1.5e-6).abs() < 1e-12);
+    assert_eq!(s["particles"].as_array().unwrap().len(), 1);
+    // auto-park where the scan left the tip, over the particle at the field centre: it ends
+    // the park offset above the surface it touched, the particle's top 2R above the substrate
+    let (code, body) = http(addr, "POST", "/api/park", &[], "");
+    assert_eq!(code, 200, "{body}");
+    let s: serde_json::Value = serde_json::from_str(&body).unwrap();
+    let z = s["tip_m"][2].as_f64().unwrap();
+    let setup = nanopush_scenario::ScenarioBuilder::new().build().unwrap();
+    let above = z - setup.sample.stage_height;
+    let offset = setup.controller.park_offset;
+    let top = 2.0 * setup.particle.radius;
+    assert!(
+        (above - offset - top).abs() < 20e-9,
+        "tip {above:e} m above the substrate: park offset {offset:e} m over a {top:e} m particle"
+    );
+}
