@@ -359,7 +359,6 @@ impl Session {
         )?;
         let tip = probe.last.stage_m;
         drop(probe);
-        drop(inst);
         self.tip_m = tip;
         Ok(park)
     }
