@@ -9,6 +9,8 @@ const fplot = $("force"), fctx = fplot.getContext("2d");
 const MARGIN = { left: 56, right: 14, top: 12, bottom: 40 };
 
 const app = {
+  token: null,      // this page's control token (null: another tab holds control)
+  tab: null,        // this page's tab number once it took control
   state: null,      // the server's /api/state
   particle: null,   // index into state.particles
   target: null,     // [x, y] m
@@ -245,6 +247,28 @@ function drawForce() {
   c.fill();
 }
 
+// POST with this page's control token
+function post(path, body) {
+  const headers = { "Content-Type": "application/json" };
+  if (app.token) headers["X-Nanopush-Control"] = app.token;
+  return fetch(path, { method: "POST", headers, body });
+}
+
+async function takeControl() {
+  const r = await fetch("/api/control", { method: "POST" });
+  const v = await r.json();
+  app.token = v.token; app.tab = v.tab;
+  await refresh();
+}
+
+function showControl() {
+  const mine = app.tab !== null && app.state.control_tab === app.tab;
+  $("control").textContent = mine ? `this tab (${app.tab}) holds control`
+    : app.state.control_tab ? `tab ${app.state.control_tab} holds control: watching` : "nobody holds control";
+  $("take").hidden = mine;
+  if (!mine) app.token = null;
+}
+
 function setStatus(text, state) {
   $("status").textContent = text;
   $("status").dataset.state = state;
@@ -256,11 +280,11 @@ function updateControls() {
   const busy = app.state && app.state.busy;
   $("sel-particle").textContent = app.particle === null ? "—" : `#${app.particle} at ${fmt([app.state.particles[app.particle].x_m, app.state.particles[app.particle].y_m])}`;
   $("sel-target").textContent = app.target ? fmt(app.target) : "—";
-  $("push").disabled = busy || app.particle === null || !app.target;
+  $("push").disabled = busy || app.particle === null || !app.target || !app.token;
   $("preview").disabled = $("push").disabled;
   $("stop").disabled = !busy;
-  $("reimage").disabled = busy;
-  $("park").disabled = busy;
+  $("reimage").disabled = busy || !app.token;
+  $("park").disabled = busy || !app.token;
   $("hint").textContent = app.particle === null ? "Click a particle to select it." : !app.target ? "Click the target point." : "Press Push (or click elsewhere to move the target).";
 }
 
@@ -297,7 +321,9 @@ async function refresh() {
   app.state = s;
   app.tip = s.tip_m;
   if (app.particle !== null && app.particle >= s.particles.length) app.particle = null;
-  drawImage(); updateControls(); showHistory();
+  // the first page to load takes control; later ones watch until they take it
+  if (!s.control_tab && !app.asked) { app.asked = true; await takeControl(); return; }
+  drawImage(); showControl(); updateControls(); showHistory();
   setStatus(s.busy ? "pushing…" : `ready: ${s.particles.length} particle${s.particles.length === 1 ? "" : "s"}`, s.busy ? "busy" : "ready");
 }
 
@@ -385,10 +411,8 @@ $("push").addEventListener("click", async () => {
   app.plan = { p: [p.x_m, p.y_m], target: app.target.slice(), r: p.radius_m };
   $("result").textContent = ""; $("result").className = "";
   app.ws = await openLive();
-  const r = await fetch("/api/push", {
-    method: "POST", headers: { "Content-Type": "application/json" },
-    body: JSON.stringify({ particle_m: [p.x_m, p.y_m], target_m: app.target, strategy: $("strategy").value }),
-  });
+  const r = await post("/api/push",
+    JSON.stringify({ particle_m: [p.x_m, p.y_m], target_m: app.target, strategy: $("strategy").value }));
   if (!r.ok) { const e = await r.json(); $("result").className = "failure"; $("result").textContent = e.error; app.ws.close(); return; }
   app.state.busy = true; updateControls(); setStatus("pushing…", "busy");
 });
@@ -412,12 +436,13 @@ $("preview").addEventListener("click", async () => {
   drawImage(); drawForce();
 });
 
-$("stop").addEventListener("click", () => fetch("/api/stop", { method: "POST" }));
+$("stop").addEventListener("click", () => post("/api/stop", ""));
+$("take").addEventListener("click", takeControl);
 $("clear").addEventListener("click", () => { app.particle = null; app.target = null; drawImage(); updateControls(); });
 // Scan and Park answer with the new state, or an error shown in the status line
 async function instrumentWork(path, body, what) {
   setStatus(`${what}…`, "busy");
-  const r = await fetch(path, { method: "POST", headers: { "Content-Type": "application/json" }, body });
+  const r = await post(path, body);
   if (r.ok) { app.previewed = null; await refresh(); } else { const e = await r.json(); setStatus(`${what}: ${e.error}`, "error"); }
 }
 $("reimage").addEventListener("click", () => instrumentWork("/api/image", JSON.stringify({

@@ -9,6 +9,9 @@
 //!
 //! HTTP API (JSON, SI units in every key):
 //! - `GET /api/state`: image, detections, tip, tolerances, history, `busy`;
+//! - `POST /api/control`: this page takes control (`{token, tab}`); pushing, scanning and
+//!   parking need the token in the `X-Nanopush-Control` header, stopping does not (every
+//!   page may stop a push); `/api/state` says which tab holds control (`control_tab`);
 //! - `POST /api/push` `{particle_m, target_m, strategy}`: starts a push (409 while one runs);
 //! - `POST /api/preview` (the same body): the simulator's prediction of that push on the
 //!   current state (final particle position, peak and sliding force, design-check warnings);
@@ -63,6 +66,8 @@ pub struct ServeOptions {
 /// The server's shared state.
 struct App {
     session: Mutex<Session>,
+    /// Which page holds control: its token and its tab number (1, 2, ... in order of asking).
+    control: Mutex<Control>,
     busy: AtomicBool,
     stop: Arc<AtomicBool>,
     live: Live,
@@ -92,7 +97,64 @@ pub fn allowed_hosts(addr: SocketAddr) -> Vec<String> {
     hosts
 }
 
-/// Largest request body, bytes (a push request is under 200).
+/// The control of the instrument: one page at a time pushes, scans and parks; every page
+/// watches and may stop a push (a stop is a safety action, open to all).
+#[derive(Default)]
+struct Control {
+    holder: Option<(String, usize)>,
+    tabs: usize,
+}
+
+/// The header that carries a page's control token.
+pub const CONTROL_HEADER: &str = "x-nanopush-control";
+
+/// A token nobody can guess from outside the process (std's per-process random hash keys).
+fn new_token() -> String {
+    use std::hash::{BuildHasher, Hasher};
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u64(std::process::id().into());
+    let a = h.finish();
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u64(a);
+    format!("{a:016x}{:016x}", h.finish())
+}
+
+/// Whether the request's control token is the holder's; the refusal names the holder.
+fn check_control(app: &App, headers: &HeaderMap) -> Result<(), Response> {
+    let token = headers.get(CONTROL_HEADER).and_then(|v| v.to_str().ok());
+    let control = app.control.lock().map_err(|_| {
+        error(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "the control state was poisoned",
+        )
+    })?;
+    match (&control.holder, token) {
+        (Some((held, _)), Some(t)) if held == t => Ok(()),
+        (Some((_, tab)), _) => Err(error(
+            StatusCode::FORBIDDEN,
+            format!("tab {tab} holds control of the instrument: take control first"),
+        )),
+        (None, _) => Err(error(
+            StatusCode::FORBIDDEN,
+            "no page holds control of the instrument: take control first (POST /api/control)",
+        )),
+    }
+}
+
+async fn post_control(State(app): State<Shared>) -> Response {
+    let Ok(mut control) = app.control.lock() else {
+        return error(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "the control state was poisoned",
+        );
+    };
+    control.tabs += 1;
+    let (token, tab) = (new_token(), control.tabs);
+    control.holder = Some((token.clone(), tab));
+    axum::Json(serde_json::json!({ "token": token, "tab": tab })).into_response()
+}
+
+/// Largest request body (a push request is under 200).
 pub const MAX_BODY: usize = 16 * 1024;
 
 /// The application on `addr` (the address the listener is bound to) over a session of
@@ -102,6 +164,7 @@ pub fn app(setup: &Setup, addr: SocketAddr, options: &ServeOptions) -> anyhow::R
     let session = Session::new(setup, &options.out)?;
     let state = Arc::new(App {
         session: Mutex::new(session),
+        control: Mutex::default(),
         busy: AtomicBool::new(true),
         stop: Arc::new(AtomicBool::new(false)),
         live: Live::new(),
@@ -130,6 +193,7 @@ pub fn app(setup: &Setup, addr: SocketAddr, options: &ServeOptions) -> anyhow::R
         .route("/api/preview", post(post_preview))
         .route("/api/image", post(post_image))
         .route("/api/park", post(post_park))
+        .route("/api/control", post(post_control))
         .route("/ws", get(get_live))
         .route("/runs/{n}/{file}", get(get_run_file))
         .layer(axum::extract::DefaultBodyLimit::max(MAX_BODY))
@@ -213,13 +277,29 @@ async fn asset(file: String) -> Response {
 async fn get_state(State(app): State<Shared>) -> Response {
     let busy = app.busy.load(Ordering::SeqCst);
     // a running push holds the session: answer from outside it
+    let tab = app
+        .control
+        .lock()
+        .ok()
+        .and_then(|c| c.holder.as_ref().map(|(_, tab)| *tab));
     match app.session.try_lock() {
-        Ok(mut s) => axum::Json(s.view(busy)).into_response(),
+        Ok(mut s) => {
+            let mut v = serde_json::to_value(s.view(busy)).unwrap_or_default();
+            v["control_tab"] = serde_json::json!(tab);
+            axum::Json(v).into_response()
+        }
         Err(_) => axum::Json(serde_json::json!({ "busy": true, "image": null })).into_response(),
     }
 }
 
-async fn post_push(State(app): State<Shared>, body: axum::body::Bytes) -> Response {
+async fn post_push(
+    State(app): State<Shared>,
+    headers: HeaderMap,
+    body: axum::body::Bytes,
+) -> Response {
+    if let Err(refused) = check_control(&app, &headers) {
+        return refused;
+    }
     let req: PushRequest = match serde_json::from_slice(&body) {
         Ok(r) => r,
         Err(e) => {
@@ -311,7 +391,14 @@ async fn post_stop(State(app): State<Shared>) -> Response {
     axum::Json(serde_json::json!({ "stopping": running })).into_response()
 }
 
-async fn post_image(State(app): State<Shared>, body: axum::body::Bytes) -> Response {
+async fn post_image(
+    State(app): State<Shared>,
+    headers: HeaderMap,
+    body: axum::body::Bytes,
+) -> Response {
+    if let Err(refused) = check_control(&app, &headers) {
+        return refused;
+    }
     let settings: session::ScanSettings = if body.is_empty() {
         Default::default()
     } else {
@@ -337,7 +424,10 @@ async fn post_image(State(app): State<Shared>, body: axum::body::Bytes) -> Respo
     instrument_work(app, move |s| s.scan(&settings)).await
 }
 
-async fn post_park(State(app): State<Shared>) -> Response {
+async fn post_park(State(app): State<Shared>, headers: HeaderMap) -> Response {
+    if let Err(refused) = check_control(&app, &headers) {
+        return refused;
+    }
     instrument_work(app, |s| s.park().map(|_| ())).await
 }
 

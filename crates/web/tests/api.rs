@@ -6,18 +6,26 @@ mod common;
 
 use common::*;
 use futures_util::StreamExt;
+use nanopush_web::CONTROL_HEADER;
 use std::net::SocketAddr;
 
 /// The live messages of one push: connects, starts the push with `body`, reads until `done`.
-async fn push_live(addr: SocketAddr, body: &str) -> Vec<serde_json::Value> {
+async fn push_live(addr: SocketAddr, token: &str, body: &str) -> Vec<serde_json::Value> {
     let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws"))
         .await
         .expect("the live channel accepts a WebSocket");
-    let body = body.to_string();
-    let (code, text) =
-        tokio::task::spawn_blocking(move || http(addr, "POST", "/api/push", &[], &body))
-            .await
-            .unwrap();
+    let (body, token) = (body.to_string(), token.to_string());
+    let (code, text) = tokio::task::spawn_blocking(move || {
+        http(
+            addr,
+            "POST",
+            "/api/push",
+            &[(CONTROL_HEADER, &token)],
+            &body,
+        )
+    })
+    .await
+    .unwrap();
     assert_eq!(code, 202, "{text}");
     let mut messages = Vec::new();
     while let Some(m) = ws.next().await {
@@ -42,6 +50,7 @@ async fn a_push_seen_live_and_a_second_from_where_the_first_left_the_particle() 
     let dir = tempfile::tempdir().unwrap();
     let addr = start(&[], dir.path(), None);
     let s0 = wait_for_image(addr, 600);
+    let (token, _) = control(addr);
     let tol = s0["success_tolerance_m"].as_f64().unwrap();
     let p0 = &s0["particles"][0];
     let start_p = [p0["x_m"].as_f64().unwrap(), p0["y_m"].as_f64().unwrap()];
@@ -50,7 +59,7 @@ async fn a_push_seen_live_and_a_second_from_where_the_first_left_the_particle() 
         r#"{{"particle_m": [{}, {}], "target_m": [{}, {}], "strategy": "height"}}"#,
         start_p[0], start_p[1], target[0], target[1]
     );
-    let live = push_live(addr, &body).await;
+    let live = push_live(addr, &token, &body).await;
     // batches numbered without gaps: every reading of the push reached this client
     let mut next = 0;
     let (mut t, mut f) = (Vec::new(), Vec::new());
@@ -112,7 +121,7 @@ async fn a_push_seen_live_and_a_second_from_where_the_first_left_the_particle() 
         r#"{{"particle_m": [{}, {}], "target_m": [{}, {}], "strategy": "force"}}"#,
         from[0], from[1], back[0], back[1]
     );
-    let live = push_live(addr, &body).await;
+    let live = push_live(addr, &token, &body).await;
     assert_eq!(live.last().unwrap()["type"], "done");
     let s2 = state(addr);
     let h = &s2["history"][1];
@@ -139,6 +148,15 @@ fn foreign_hosts_and_origins_are_refused_and_bad_requests_named() {
     eprintln!("BENCH page served {cold:.3} s after a cold start");
     assert!(cold < 1.0, "{cold} s");
     wait_for_image(addr, 600);
+    // one page holds control; another sees who does and is refused until it takes it
+    let (first, tab) = control(addr);
+    assert_eq!(state(addr)["control_tab"], tab);
+    let (token, second) = control(addr);
+    assert_eq!(second, tab + 1);
+    let body = r#"{"particle_m": [1e-6, 1e-6], "target_m": [1e-6, 2e-6], "strategy": "height"}"#;
+    let (code, text) = http(addr, "POST", "/api/push", &[(CONTROL_HEADER, &first)], body);
+    assert_eq!(code, 403, "{text}");
+    assert!(text.contains(&format!("tab {second}")), "{text}");
     // DNS rebinding: a page of another name resolving to loopback
     let (code, body) = http(
         addr,
@@ -176,20 +194,26 @@ fn foreign_hosts_and_origins_are_refused_and_bad_requests_named() {
     }
     // an oversized body
     let big = format!("{{\"strategy\": \"{}\"}}", "x".repeat(100_000));
-    let (code, _) = http(addr, "POST", "/api/push", &[], &big);
+    let (code, _) = http(addr, "POST", "/api/push", &[(CONTROL_HEADER, &token)], &big);
     assert_eq!(code, 413);
     let own = format!("http://{addr}");
     let (code, _) = http(addr, "GET", "/api/state", &[("Origin", &own)], "");
     assert_eq!(code, 200);
     // malformed and impossible requests: the field and what is allowed
-    let (code, body) = http(addr, "POST", "/api/push", &[], "{\"particle_m\": 3}");
+    let (code, body) = http(
+        addr,
+        "POST",
+        "/api/push",
+        &[(CONTROL_HEADER, &token)],
+        "{\"particle_m\": 3}",
+    );
     assert_eq!(code, 422, "{body}");
     assert!(body.contains("particle_m"), "{body}");
     let (code, body) = http(
         addr,
         "POST",
         "/api/push",
-        &[],
+        &[(CONTROL_HEADER, &token)],
         r#"{"particle_m": [1e-6, 1e-6], "target_m": [1e-6, 2e-6], "strategy": "sideways"}"#,
     );
     assert_eq!(code, 422, "{body}");
@@ -210,10 +234,22 @@ fn foreign_hosts_and_origins_are_refused_and_bad_requests_named() {
         r#"{{"particle_m": [{x}, {y}], "target_m": [{x}, {}], "strategy": "height"}}"#,
         y + 0.8e-6
     );
-    let (code, text) = http(addr, "POST", "/api/push", &[], &body);
+    let (code, text) = http(
+        addr,
+        "POST",
+        "/api/push",
+        &[(CONTROL_HEADER, &token)],
+        &body,
+    );
     assert_eq!(code, 202, "{text}");
     std::thread::sleep(std::time::Duration::from_millis(1500));
-    let (code, text) = http(addr, "POST", "/api/push", &[], &body);
+    let (code, text) = http(
+        addr,
+        "POST",
+        "/api/push",
+        &[(CONTROL_HEADER, &token)],
+        &body,
+    );
     assert_eq!(code, 409, "{text}");
     let (code, text) = http(addr, "POST", "/api/stop", &[], "");
     assert_eq!(code, 200, "{text}");
@@ -229,10 +265,23 @@ fn scan_settings_are_bounded_and_park_finds_the_substrate() {
     let dir = tempfile::tempdir().unwrap();
     let addr = start(&[], dir.path(), None);
     wait_for_image(addr, 600);
-    let (code, body) = http(addr, "POST", "/api/image", &[], r#"{"pixels": 100000}"#);
+    let (token, _) = control(addr);
+    let (code, body) = http(
+        addr,
+        "POST",
+        "/api/image",
+        &[(CONTROL_HEADER, &token)],
+        r#"{"pixels": 100000}"#,
+    );
     assert_eq!(code, 422, "{body}");
     assert!(body.contains("pixels") && body.contains("512"), "{body}");
-    let (code, body) = http(addr, "POST", "/api/image", &[], r#"{"zoom": 2}"#);
+    let (code, body) = http(
+        addr,
+        "POST",
+        "/api/image",
+        &[(CONTROL_HEADER, &token)],
+        r#"{"zoom": 2}"#,
+    );
     assert_eq!(code, 422, "{body}");
     assert!(body.contains("zoom"), "{body}");
     // a smaller, finer frame: the particle is still found, with the requested pixel count
@@ -240,7 +289,7 @@ fn scan_settings_are_bounded_and_park_finds_the_substrate() {
         addr,
         "POST",
         "/api/image",
-        &[],
+        &[(CONTROL_HEADER, &token)],
         r#"{"size_m": 1.5e-6, "pixels": 40, "pixel_time_s": 0.005}"#,
     );
     assert_eq!(code, 200, "{body}");
@@ -250,7 +299,7 @@ fn scan_settings_are_bounded_and_park_finds_the_substrate() {
     assert_eq!(s["particles"].as_array().unwrap().len(), 1);
     // auto-park where the scan left the tip, over the particle at the field centre: it ends
     // the park offset above the surface it touched, the particle's top 2R above the substrate
-    let (code, body) = http(addr, "POST", "/api/park", &[], "");
+    let (code, body) = http(addr, "POST", "/api/park", &[(CONTROL_HEADER, &token)], "");
     assert_eq!(code, 200, "{body}");
     let s: serde_json::Value = serde_json::from_str(&body).unwrap();
     let z = s["tip_m"][2].as_f64().unwrap();

@@ -108,3 +108,14 @@ pub fn wait_for_history(addr: SocketAddr, n: usize, secs: u64) -> serde_json::Va
     }
     panic!("no {n}th push in the history after {secs} s");
 }
+
+/// Takes control of the instrument; returns the header that carries the token.
+pub fn control(addr: SocketAddr) -> (String, usize) {
+    let (code, body) = http(addr, "POST", "/api/control", &[], "");
+    assert_eq!(code, 200, "{body}");
+    let v: serde_json::Value = serde_json::from_str(&body).unwrap();
+    (
+        v["token"].as_str().unwrap().to_string(),
+        v["tab"].as_u64().unwrap() as usize,
+    )
+}
