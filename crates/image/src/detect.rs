@@ -1,23 +1,28 @@
 //! Particle detection in a levelled height map (MODEL.md §10.2–10.4).
 
+mod background;
 mod cap_fit;
 mod segment;
 
 use rayon::prelude::*;
 
 use crate::height_map::HeightMap;
-use crate::level::{median, select_background};
+use crate::level::{level_plane, median, select_background};
 use crate::morphology::erode;
 use crate::tip::Tip;
 
-/// How grains are cut out of the thresholded map (`detect.segmentation`, MODEL.md §10.2).
+/// How grains are cut out of the mask of significant pixels (`detect.segmentation`,
+/// MODEL.md §10.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Segmentation {
-    /// 8-connected components of the pixels above the threshold (the default).
+    /// 8-connected components of the mask split at every saddle that lies at least
+    /// [`PROMINENCE_FACTOR`]·σ_bg below the lower of the two peaks it joins (persistence of the
+    /// lightly smoothed heights; the default). Splits touching particles of any size.
     #[default]
+    Prominence,
+    /// 8-connected components of the mask, unsplit.
     Threshold,
-    /// Marker watershed of −h inside the threshold mask, from local maxima at least
-    /// `min_radius` apart: splits touching particles.
+    /// Marker watershed of −h inside the mask, from local maxima at least `min_radius` apart.
     Watershed,
 }
 
@@ -35,7 +40,7 @@ pub enum CentreMethod {
 /// Detection options (algorithm settings, MODEL.md §10, \[choice\] defaults).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DetectOptions {
-    /// Grain segmentation; default [`Segmentation::Threshold`].
+    /// Grain segmentation; default [`Segmentation::Prominence`].
     pub segmentation: Segmentation,
     /// Centre method; default [`CentreMethod::CapFit`].
     pub centre: CentreMethod,
@@ -53,7 +58,7 @@ pub struct DetectOptions {
 impl Default for DetectOptions {
     fn default() -> Self {
         Self {
-            segmentation: Segmentation::Threshold,
+            segmentation: Segmentation::Prominence,
             centre: CentreMethod::CapFit,
             min_radius: 50e-9,
             tip: None,
@@ -67,9 +72,14 @@ impl Default for DetectOptions {
 /// absorbs the error of the height estimate.
 pub const MIN_DIAMETER_PIXELS: f64 = 2.5;
 
-/// Threshold factors: h_th = max(NOISE_FACTOR·σ_bg, PEAK_FRACTION·h_max) (MODEL.md §10.2).
-const NOISE_FACTOR: f64 = 10.0;
-const PEAK_FRACTION: f64 = 0.25;
+/// Significance: a pixel belongs to a grain when it stands more than NOISE_FACTOR·σ_bg above
+/// the local background (MODEL.md §10.2).
+pub const NOISE_FACTOR: f64 = 10.0;
+
+/// Splitting: a saddle separates two particles when the lower peak rises at least
+/// PROMINENCE_FACTOR·σ_bg above it (MODEL.md §10.2). Noise maxima on a particle's top rise
+/// less than 2·σ_bg above their saddles in the smoothed map.
+pub const PROMINENCE_FACTOR: f64 = 4.0;
 
 /// Cap-fit pixels: those above CAP_FRACTION·h_peak (MODEL.md §10.3; at α = 20° the apex
 /// sphere, not the cone, touches the particle there).
@@ -101,14 +111,24 @@ pub struct Particle {
     pub corrected_diameter: Option<f64>,
 }
 
-/// Find particles in a levelled height map (MODEL.md §10.2–10.4).
+/// Find particles in a height map (MODEL.md §10.2–10.4).
 ///
-/// 1. Heights h are taken above the median of the background (pixels ≤ median + 3·MAD,
-///    three rounds); σ_bg = `noise` or 1.4826·MAD of the background.
-/// 2. Mask h > h_th = max(10·σ_bg, 0.25·h_max); grains by [`Segmentation`].
-/// 3. Centre by [`CentreMethod`]; the cap fit falls back to the centroid on fewer than five
-///    cap pixels or a fit outside the grain.
-/// 4. R = h_peak/2. Grains smaller than π·R_min²/4 are dropped unless h_peak ≥
+/// 1. The map is levelled by its background plane ([`level_plane`]). A first pass takes the
+///    8-connected grains of the pixels more than 10·σ₀ above the background median (σ₀ =
+///    1.4826·MAD of the background); the largest grain's bounding box, E pixels on its longer
+///    side, sets the half-width w = ⌊E/2⌋ + 2 of a flat square.
+/// 2. Local background b = the opening of the map by that square (a relief narrower than the
+///    square is removed, a plane or a substrate that varies slowly over 2w + 1 pixels is
+///    kept). Heights h = z − b − m, with m the background median of z − b; σ_bg = `noise` or
+///    1.4826·MAD of that background.
+/// 3. Mask h > h_th = max(10·σ_bg, 10⁻³·h_max) (the second term only floors noise-free maps);
+///    grains by [`Segmentation`], the default splitting at saddles [`PROMINENCE_FACTOR`]·σ_bg
+///    deep in the 3 × 3 binomially smoothed heights.
+/// 4. Each grain's heights are taken above the median of its substrate ring (the unmasked
+///    pixels 2 to 5 pixels away), which follows a rough or tilted substrate under it. Centre
+///    by [`CentreMethod`]; the cap fit falls back to the centroid on fewer than five cap
+///    pixels or a fit outside the grain.
+/// 5. R = h_peak/2. Grains smaller than π·R_min²/4 are dropped unless h_peak ≥
 ///    [`MIN_DIAMETER_PIXELS`]·min(dx, dy). Border grains are kept and flagged.
 ///
 /// Returns the particles in raster order of their first pixel; nothing for an inconsistent
@@ -119,16 +139,22 @@ pub fn detect(map: &HeightMap, options: &DetectOptions) -> Vec<Particle> {
     }
     let (xres, yres) = (map.xres, map.yres);
     let (dx, dy) = (map.dx(), map.dy());
-    let (base, mad) = background_level(&map.data);
-    let sigma = options.noise.unwrap_or(MAD_TO_SIGMA * mad).max(0.0);
-    let h: Vec<f64> = map.data.iter().map(|z| z - base).collect();
+    let z = level_plane(map).data;
+    let Some((h, sigma)) = local_heights(&z, xres, yres, options.noise) else {
+        return Vec::new();
+    };
     let h_max = h.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     if h_max.is_nan() || h_max <= 0.0 {
         return Vec::new();
     }
-    let h_th = (NOISE_FACTOR * sigma).max(PEAK_FRACTION * h_max);
+    let h_th = (NOISE_FACTOR * sigma).max(FLOOR_FRACTION * h_max);
     let mask: Vec<bool> = h.iter().map(|&v| v > h_th).collect();
     let mut grains = match options.segmentation {
+        Segmentation::Prominence => {
+            let smooth = binomial_3x3(&h, xres, yres);
+            let depth = (PROMINENCE_FACTOR * sigma).max(FLOOR_FRACTION * h_max);
+            segment::prominence(&smooth, &mask, xres, yres, depth)
+        }
         Segmentation::Threshold => segment::components(&mask, xres, yres),
         Segmentation::Watershed => {
             segment::watershed(&h, &mask, xres, yres, (dx, dy), options.min_radius)
@@ -143,15 +169,19 @@ pub fn detect(map: &HeightMap, options: &DetectOptions) -> Vec<Particle> {
     grains
         .par_iter()
         .filter_map(|grain| {
+            let mut ring: Vec<f64> = background::ring(grain, &mask, xres, yres)
+                .into_iter()
+                .map(|k| h[k])
+                .collect();
+            let floor = median(&mut ring).unwrap_or(0.0);
             let (x, y, height) = match options.centre {
-                CentreMethod::CapFit => {
-                    cap_centre(map, &h, grain).or_else(|| centroid(map, &h, grain, h_th))?
-                }
-                CentreMethod::Centroid => centroid(map, &h, grain, h_th)?,
+                CentreMethod::CapFit => cap_centre(map, &h, grain, floor)
+                    .or_else(|| centroid(map, &h, grain, h_th, floor))?,
+                CentreMethod::Centroid => centroid(map, &h, grain, h_th, floor)?,
             };
             let keep =
                 grain.len() as f64 >= min_area_px || height >= MIN_DIAMETER_PIXELS * dx.min(dy);
-            let half = 0.5 * height;
+            let half = floor + 0.5 * height;
             let touches_border = grain.iter().any(|&k| {
                 let (i, j) = (k / xres, k % xres);
                 i == 0 || j == 0 || i + 1 == yres || j + 1 == xres
@@ -159,7 +189,7 @@ pub fn detect(map: &HeightMap, options: &DetectOptions) -> Vec<Particle> {
             keep.then(|| Particle {
                 x,
                 y,
-                radius: half,
+                radius: 0.5 * height,
                 height,
                 area_px: grain.len(),
                 touches_border,
@@ -170,6 +200,70 @@ pub fn detect(map: &HeightMap, options: &DetectOptions) -> Vec<Particle> {
             })
         })
         .collect()
+}
+
+/// Numerical floor of the thresholds, as a fraction of h_max: it only matters on noise-free
+/// maps (σ_bg = 0), where rounding would otherwise make the whole substrate significant.
+const FLOOR_FRACTION: f64 = 1e-3;
+
+/// Heights above the local background and σ_bg, m (steps 1–2 of [`detect`]), or `None`
+/// for an empty map.
+fn local_heights(
+    z: &[f64],
+    xres: usize,
+    yres: usize,
+    noise: Option<f64>,
+) -> Option<(Vec<f64>, f64)> {
+    let (base, mad) = background_level(z);
+    let sigma = noise.unwrap_or(MAD_TO_SIGMA * mad).max(0.0);
+    let z_max = z.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !(z_max > base) {
+        return None;
+    }
+    let cut = base + (NOISE_FACTOR * sigma).max(FLOOR_FRACTION * (z_max - base));
+    let mask: Vec<bool> = z.iter().map(|&v| v > cut).collect();
+    let extent = segment::components(&mask, xres, yres)
+        .iter()
+        .map(|g| {
+            let (mut i0, mut i1, mut j0, mut j1) = (usize::MAX, 0, usize::MAX, 0);
+            for &k in g {
+                let (i, j) = (k / xres, k % xres);
+                (i0, i1, j0, j1) = (i0.min(i), i1.max(i), j0.min(j), j1.max(j));
+            }
+            (i1 - i0 + 1).max(j1 - j0 + 1)
+        })
+        .max()
+        .unwrap_or(0);
+    let w = (extent / 2 + 2).min(xres.max(yres));
+    let b = background::opening(z, xres, yres, w);
+    let r: Vec<f64> = z.iter().zip(&b).map(|(v, b)| v - b).collect();
+    let (base, mad) = background_level(&r);
+    let sigma = noise.unwrap_or(MAD_TO_SIGMA * mad).max(0.0);
+    Some((r.iter().map(|v| v - base).collect(), sigma))
+}
+
+/// The 3 × 3 binomial smoothing (weights 1-2-1 by 1-2-1, renormalised at the borders) of an
+/// `xres × yres` map: white noise of σ becomes 0.375·σ.
+fn binomial_3x3(h: &[f64], xres: usize, yres: usize) -> Vec<f64> {
+    let pass = |src: &[f64], step: usize, len: usize, pos: &dyn Fn(usize) -> usize| {
+        let mut out = vec![0.0; src.len()];
+        for k in 0..src.len() {
+            let p = pos(k);
+            let (mut s, mut w) = (2.0 * src[k], 2.0);
+            if p > 0 {
+                s += src[k - step];
+                w += 1.0;
+            }
+            if p + 1 < len {
+                s += src[k + step];
+                w += 1.0;
+            }
+            out[k] = s / w;
+        }
+        out
+    };
+    let rows = pass(h, 1, xres, &|k| k % xres);
+    pass(&rows, xres, yres, &|k| k / xres)
 }
 
 /// The final detections of a trace/retrace pair (MODEL.md §10.3): each trace particle is
@@ -242,19 +336,25 @@ fn background_level(data: &[f64]) -> (f64, f64) {
     (m, median(&mut dev).unwrap_or(0.0))
 }
 
-/// Cap fit on the grain's pixels above 0.7·h_peak: (x_c, y_c, z_c + R_a), or `None` when
-/// the fit fails or its centre leaves the grain's bounding box.
-fn cap_centre(map: &HeightMap, h: &[f64], grain: &[usize]) -> Option<(f64, f64, f64)> {
+/// Cap fit on the grain's pixels above 0.7·h_peak, heights taken above `floor` (m):
+/// (x_c, y_c, z_c + R_a), or `None` when the fit fails or its centre leaves the grain's
+/// bounding box.
+fn cap_centre(
+    map: &HeightMap,
+    h: &[f64],
+    grain: &[usize],
+    floor: f64,
+) -> Option<(f64, f64, f64)> {
     let peak = grain
         .iter()
-        .map(|&k| h[k])
+        .map(|&k| h[k] - floor)
         .fold(f64::NEG_INFINITY, f64::max);
     let mut points: Vec<(f64, f64, f64)> = grain
         .iter()
-        .filter(|&&k| h[k] > CAP_FRACTION * peak)
+        .filter(|&&k| h[k] - floor > CAP_FRACTION * peak)
         .map(|&k| {
             let (x, y) = map.pixel_centre(k / map.xres, k % map.xres);
-            (x, y, h[k])
+            (x, y, h[k] - floor)
         })
         .collect();
     // start the fit at the highest pixel
@@ -278,8 +378,14 @@ fn cap_centre(map: &HeightMap, h: &[f64], grain: &[usize]) -> Option<(f64, f64, 
     (inside && top > 0.0 && top <= 2.0 * peak).then_some((cap.x, cap.y, top))
 }
 
-/// Centroid weighted by h − h_th: (x̄, ȳ, highest pixel).
-fn centroid(map: &HeightMap, h: &[f64], grain: &[usize], h_th: f64) -> Option<(f64, f64, f64)> {
+/// Centroid weighted by h − h_th: (x̄, ȳ, highest pixel above `floor`), m.
+fn centroid(
+    map: &HeightMap,
+    h: &[f64],
+    grain: &[usize],
+    h_th: f64,
+    floor: f64,
+) -> Option<(f64, f64, f64)> {
     let (mut w, mut sx, mut sy, mut peak) = (0.0, 0.0, 0.0, f64::NEG_INFINITY);
     for &k in grain {
         let (x, y) = map.pixel_centre(k / map.xres, k % map.xres);
@@ -289,7 +395,7 @@ fn centroid(map: &HeightMap, h: &[f64], grain: &[usize], h_th: f64) -> Option<(f
         sy += wk * y;
         peak = peak.max(h[k]);
     }
-    (w > 0.0).then(|| (sx / w, sy / w, peak))
+    (w > 0.0).then(|| (sx / w, sy / w, peak - floor))
 }
 
 #[cfg(test)]

@@ -140,7 +140,7 @@ fn dilate_at(
 
 /// Maximum of f over the window [i − hr, i + hr] × [j − hc, j + hc] (clipped), by a running
 /// maximum along rows and then along columns.
-fn window_max(f: &[f64], xres: usize, yres: usize, hr: usize, hc: usize) -> Vec<f64> {
+pub(crate) fn window_max(f: &[f64], xres: usize, yres: usize, hr: usize, hc: usize) -> Vec<f64> {
     let mut rows = vec![0.0; f.len()];
     rows.par_chunks_mut(xres)
         .zip(f.par_chunks(xres))

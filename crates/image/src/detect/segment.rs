@@ -206,6 +206,88 @@ fn split(
     basins
 }
 
+/// Grains of `mask` split at their saddles by prominence (MODEL.md §10.2): the 0-dimensional
+/// persistence of the superlevel sets of `h` (m), with the pixels of `mask` in an
+/// `xres × yres` map.
+///
+/// The mask pixels are taken in order of decreasing h (ties: lower index first). A pixel
+/// without a visited neighbour starts a component whose peak is its height; a pixel that
+/// joins several components merges into the one with the highest peak every other whose
+/// peak rises less than `min_prominence` (m) above the pixel, and keeps apart those that rise
+/// at least that much: they are separate particles, met at their saddle. Each pixel then joins
+/// the component of its highest visited neighbour (steepest ascent, as a watershed floods).
+/// Returns the components, each a [`Grain`], in raster order of their first pixel.
+pub(crate) fn prominence(
+    h: &[f64],
+    mask: &[bool],
+    xres: usize,
+    yres: usize,
+    min_prominence: f64,
+) -> Vec<Grain> {
+    const NONE: usize = usize::MAX;
+    let mut order: Vec<usize> = (0..h.len()).filter(|&k| mask[k]).collect();
+    order.sort_by(|&a, &b| h[b].total_cmp(&h[a]).then(a.cmp(&b)));
+    let mut label = vec![NONE; h.len()];
+    // union–find over components: parent and peak height of each
+    let mut parent: Vec<usize> = Vec::new();
+    let mut peak: Vec<f64> = Vec::new();
+    fn find(parent: &mut [usize], mut c: usize) -> usize {
+        while parent[c] != c {
+            parent[c] = parent[parent[c]];
+            c = parent[c];
+        }
+        c
+    }
+    let mut roots: Vec<usize> = Vec::with_capacity(8);
+    for k in order {
+        roots.clear();
+        let mut steepest = NONE;
+        all_neighbours(k, xres, yres, |n| {
+            if label[n] != NONE {
+                let r = find(&mut parent, label[n]);
+                if !roots.contains(&r) {
+                    roots.push(r);
+                }
+                if steepest == NONE || h[n] > h[steepest] {
+                    steepest = n;
+                }
+            }
+            true
+        });
+        if roots.is_empty() {
+            label[k] = parent.len();
+            parent.push(parent.len());
+            peak.push(h[k]);
+            continue;
+        }
+        let elder = roots
+            .iter()
+            .copied()
+            .max_by(|&a, &b| peak[a].total_cmp(&peak[b]).then(b.cmp(&a)))
+            .expect("a root");
+        for &r in &roots {
+            if r != elder && peak[r] - h[k] < min_prominence {
+                parent[r] = elder;
+            }
+        }
+        label[k] = find(&mut parent, label[steepest]);
+    }
+    let mut grain_of = vec![NONE; parent.len()];
+    let mut grains: Vec<Grain> = Vec::new();
+    for k in 0..h.len() {
+        if label[k] == NONE {
+            continue;
+        }
+        let r = find(&mut parent, label[k]);
+        if grain_of[r] == NONE {
+            grain_of[r] = grains.len();
+            grains.push(Vec::new());
+        }
+        grains[grain_of[r]].push(k);
+    }
+    grains
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -326,6 +408,95 @@ mod tests {
             watershed(&h, &mask, 7, 1, (1.0, 1.0), 5.0),
             [vec![0, 1, 2, 3, 4, 5, 6]]
         );
+    }
+
+    #[test]
+    fn prominence_splits_at_deep_saddles_only() {
+        // peaks 3.0 and 4.0 with a saddle of 1.5: the lower peak rises 1.5 above it
+        let h = [1.0, 3.0, 2.0, 1.5, 2.0, 4.0, 1.0];
+        let mask = [true; 7];
+        assert_eq!(
+            prominence(&h, &mask, 7, 1, 1.0),
+            [vec![0, 1, 2, 3], vec![4, 5, 6]]
+        );
+        assert_eq!(
+            prominence(&h, &mask, 7, 1, 1.6),
+            [vec![0, 1, 2, 3, 4, 5, 6]]
+        );
+        // a shallow bump on a flank (prominence 0.2) is absorbed; outside the mask nothing
+        let h = [0.0, 5.0, 4.0, 4.2, 3.0, 0.0];
+        let mask = [false, true, true, true, true, false];
+        assert_eq!(prominence(&h, &mask, 6, 1, 0.5), [vec![1, 2, 3, 4]]);
+        assert_eq!(prominence(&h, &mask, 6, 1, 0.1), [vec![1, 2], vec![3, 4]]);
+    }
+
+    /// Persistence by brute force: a local maximum (≥ its mask neighbours, ties broken by the
+    /// lower index) is a separate grain when every path in the mask to a higher-ranked pixel
+    /// dips at least `min_prominence` below it. Returns the kept maxima, ascending.
+    fn reference_peaks(
+        h: &[f64],
+        mask: &[bool],
+        xres: usize,
+        yres: usize,
+        min_prominence: f64,
+    ) -> Vec<usize> {
+        let higher = |a: usize, b: usize| h[a] > h[b] || (h[a] == h[b] && a < b);
+        let mut kept = Vec::new();
+        for m in (0..h.len()).filter(|&k| mask[k]) {
+            // flood from m through the pixels above h[m] − min_prominence (strictly above
+            // the saddle level that would absorb m)
+            let level = h[m] - min_prominence;
+            let mut seen = vec![false; h.len()];
+            let mut stack = vec![m];
+            seen[m] = true;
+            let mut absorbed = false;
+            while let Some(k) = stack.pop() {
+                if higher(k, m) {
+                    absorbed = true;
+                    break;
+                }
+                for n in neighbours(k, xres, yres) {
+                    if mask[n] && !seen[n] && h[n] > level {
+                        seen[n] = true;
+                        stack.push(n);
+                    }
+                }
+            }
+            if !absorbed {
+                kept.push(m);
+            }
+        }
+        kept
+    }
+
+    #[test]
+    fn prominence_keeps_the_peaks_of_brute_force_persistence() {
+        let mut rng = Pcg64::seed_from_u64(5);
+        for case in 0..300 {
+            let (h, mask, xres, yres) = random_relief(&mut rng, 0.0);
+            let min_prominence = rng.random_range(0.0..0.8);
+            let grains = prominence(&h, &mask, xres, yres, min_prominence);
+            // each grain's highest pixel, ascending, against the reference maxima
+            let mut peaks: Vec<usize> = grains
+                .iter()
+                .map(|g| {
+                    *g.iter()
+                        .max_by(|&&a, &&b| h[a].total_cmp(&h[b]).then(b.cmp(&a)))
+                        .expect("non-empty")
+                })
+                .collect();
+            peaks.sort_unstable();
+            assert_eq!(
+                peaks,
+                reference_peaks(&h, &mask, xres, yres, min_prominence),
+                "case {case}: {xres} × {yres}, prominence {min_prominence}"
+            );
+            // the grains partition the mask
+            let mut all: Vec<usize> = grains.concat();
+            all.sort_unstable();
+            let masked: Vec<usize> = (0..h.len()).filter(|&k| mask[k]).collect();
+            assert_eq!(all, masked, "case {case}");
+        }
     }
 
     /// The flooding as first written: every mask pixel is queued once per flooded

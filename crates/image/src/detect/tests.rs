@@ -157,25 +157,31 @@ fn watershed_splits_a_touching_pair() {
         (619.0 * NM, 403.0 * NM, 121.0 * NM),
     ];
     let image = synthetic(100, pitch, &truth, &default_tip(), 0.3 * NM, 7);
-    let threshold = run(&image, &truth, &DetectOptions::default());
-    assert_eq!(
-        threshold.recall, 0.5,
-        "one merged grain matches at most one particle"
-    );
-    let options = DetectOptions {
-        segmentation: Segmentation::Watershed,
+    let threshold = DetectOptions {
+        segmentation: Segmentation::Threshold,
         ..DetectOptions::default()
     };
-    let found = detect(&level_rows(&level_plane(&image)), &options);
-    assert_eq!(found.len(), 2);
-    let s = score(&found, &truth, 121.0 * NM);
-    assert_eq!((s.misses, s.false_detections), (0, 0));
-    assert!(
-        s.rms_centre_error <= 0.3 * pitch,
-        "{:e}",
-        s.rms_centre_error
+    assert_eq!(
+        run(&image, &truth, &threshold).recall,
+        0.5,
+        "one merged grain matches at most one particle"
     );
-    assert!(s.max_relative_radius_error <= 0.03);
+    for segmentation in [Segmentation::Watershed, Segmentation::Prominence] {
+        let options = DetectOptions {
+            segmentation,
+            ..DetectOptions::default()
+        };
+        let found = detect(&level_rows(&level_plane(&image)), &options);
+        assert_eq!(found.len(), 2, "{segmentation:?}");
+        let s = score(&found, &truth, 121.0 * NM);
+        assert_eq!((s.misses, s.false_detections), (0, 0));
+        assert!(
+            s.rms_centre_error <= 0.3 * pitch,
+            "{segmentation:?}: {:e}",
+            s.rms_centre_error
+        );
+        assert!(s.max_relative_radius_error <= 0.03, "{segmentation:?}");
+    }
 }
 
 #[test]
