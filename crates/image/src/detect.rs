@@ -7,7 +7,7 @@ mod segment;
 use rayon::prelude::*;
 
 use crate::height_map::HeightMap;
-use crate::level::{level_plane, median, select_background};
+use crate::level::{Plane, background_plane, median, select_background};
 use crate::morphology::erode;
 use crate::tip::Tip;
 
@@ -76,10 +76,12 @@ pub const MIN_DIAMETER_PIXELS: f64 = 2.5;
 /// the local background (MODEL.md §10.2).
 pub const NOISE_FACTOR: f64 = 10.0;
 
-/// Splitting: a saddle separates two particles when the lower peak rises at least
-/// PROMINENCE_FACTOR·σ_bg above it (MODEL.md §10.2). Noise maxima on a particle's top rise
-/// less than 2·σ_bg above their saddles in the smoothed map.
-pub const PROMINENCE_FACTOR: f64 = 4.0;
+/// Splitting: a saddle of the 3 × 3 binomially smoothed heights separates two particles when
+/// the lower peak rises at least PROMINENCE_FACTOR·σ_bg above it (MODEL.md §10.2). The
+/// smoothing leaves a noise of 0.375·σ_bg, so the depth is 5.3 smoothed σ: noise maxima on a
+/// particle's top stay below it, while the tip-broadened saddle of two touching spheres 10
+/// pixels across lies tens of σ_bg below their tops.
+pub const PROMINENCE_FACTOR: f64 = 2.0;
 
 /// Cap-fit pixels: those above CAP_FRACTION·h_peak (MODEL.md §10.3; at α = 20° the apex
 /// sphere, not the cone, touches the particle there).
@@ -113,7 +115,7 @@ pub struct Particle {
 
 /// Find particles in a height map (MODEL.md §10.2–10.4).
 ///
-/// 1. The map is levelled by its background plane ([`level_plane`]). A first pass takes the
+/// 1. The map is levelled by its background plane ([`background_plane`]). A first pass takes the
 ///    8-connected grains of the pixels more than 10·σ₀ above the background median (σ₀ =
 ///    1.4826·MAD of the background); the largest grain's bounding box, E pixels on its longer
 ///    side, sets the half-width w = ⌊E/2⌋ + 2 of a flat square.
@@ -126,7 +128,8 @@ pub struct Particle {
 ///    deep in the 3 × 3 binomially smoothed heights.
 /// 4. Each grain's heights are taken above the median of its substrate ring (the unmasked
 ///    pixels 2 to 5 pixels away), which follows a rough or tilted substrate under it. Centre
-///    by [`CentreMethod`]; the cap fit falls back to the centroid on fewer than five cap
+///    by [`CentreMethod`]; the cap fit is made with the plane of step 1 added back (the tilt
+///    of the substrate does not tilt a sphere's image) and falls back to the centroid on fewer than five cap
 ///    pixels or a fit outside the grain.
 /// 5. R = h_peak/2. Grains smaller than π·R_min²/4 are dropped unless h_peak ≥
 ///    [`MIN_DIAMETER_PIXELS`]·min(dx, dy). Border grains are kept and flagged.
@@ -139,7 +142,12 @@ pub fn detect(map: &HeightMap, options: &DetectOptions) -> Vec<Particle> {
     }
     let (xres, yres) = (map.xres, map.yres);
     let (dx, dy) = (map.dx(), map.dy());
-    let z = level_plane(map).data;
+    let plane = background_plane(map);
+    let tilt = |k: usize| {
+        let (x, y) = map.pixel_centre(k / xres, k % xres);
+        plane.at(x, y)
+    };
+    let z: Vec<f64> = (0..map.data.len()).map(|k| map.data[k] - tilt(k)).collect();
     let Some((h, sigma)) = local_heights(&z, xres, yres, options.noise) else {
         return Vec::new();
     };
@@ -175,7 +183,7 @@ pub fn detect(map: &HeightMap, options: &DetectOptions) -> Vec<Particle> {
                 .collect();
             let floor = median(&mut ring).unwrap_or(0.0);
             let (x, y, height) = match options.centre {
-                CentreMethod::CapFit => cap_centre(map, &h, grain, floor)
+                CentreMethod::CapFit => cap_centre(map, &h, grain, floor, &plane)
                     .or_else(|| centroid(map, &h, grain, h_th, floor))?,
                 CentreMethod::Centroid => centroid(map, &h, grain, h_th, floor)?,
             };
@@ -336,14 +344,16 @@ fn background_level(data: &[f64]) -> (f64, f64) {
     (m, median(&mut dev).unwrap_or(0.0))
 }
 
-/// Cap fit on the grain's pixels above 0.7·h_peak, heights taken above `floor` (m):
-/// (x_c, y_c, z_c + R_a), or `None` when the fit fails or its centre leaves the grain's
-/// bounding box.
+/// Cap fit on the grain's pixels above 0.7·h_peak, heights taken above `floor` (m) with the
+/// background `plane` added back (a sphere's image on a tilted substrate is a sphere, which
+/// levelling shears): (x_c, y_c, z_c + R_a − plane(x_c, y_c)), or `None` when the fit fails
+/// or its centre leaves the grain's bounding box.
 fn cap_centre(
     map: &HeightMap,
     h: &[f64],
     grain: &[usize],
     floor: f64,
+    plane: &Plane,
 ) -> Option<(f64, f64, f64)> {
     let peak = grain
         .iter()
@@ -354,7 +364,7 @@ fn cap_centre(
         .filter(|&&k| h[k] - floor > CAP_FRACTION * peak)
         .map(|&k| {
             let (x, y) = map.pixel_centre(k / map.xres, k % map.xres);
-            (x, y, h[k] - floor)
+            (x, y, h[k] - floor + plane.at(x, y))
         })
         .collect();
     // start the fit at the highest pixel
@@ -374,7 +384,7 @@ fn cap_centre(
         && cap.x <= hi_x + map.dx()
         && cap.y >= lo_y - map.dy()
         && cap.y <= hi_y + map.dy();
-    let top = cap.top();
+    let top = cap.top() - plane.at(cap.x, cap.y);
     (inside && top > 0.0 && top <= 2.0 * peak).then_some((cap.x, cap.y, top))
 }
 

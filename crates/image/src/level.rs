@@ -10,21 +10,44 @@ const ROUNDS: usize = 3;
 /// Background rule: residuals at most median + `MAD_FACTOR`·MAD (MODEL.md §10.1).
 const MAD_FACTOR: f64 = 3.0;
 
-/// Subtract the least-squares plane of the background (MODEL.md §10.1):
-///
-/// ```text
-/// z'(x, y) = z(x, y) − (a + b·x + c·y)
-/// ```
-///
-/// (a, b, c) minimise Σ (z − a − b·x − c·y)² over the background pixels, heights z in m at
-/// pixel centres (x, y). The first fit takes every pixel; then, three times, the background
+/// A plane over a map, z = a + b·u + c·v (a, b, c in m), in the map's centred fractional
+/// coordinates u = (x − x_off)/x_real − ½ and v = (y − y_off)/y_real − ½ (x, y in m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    /// Height at the map's centre, m.
+    pub a: f64,
+    /// Rise across the map's width, m.
+    pub b: f64,
+    /// Rise across the map's height, m.
+    pub c: f64,
+    /// The map's corner and size (x_off, y_off, x_real, y_real), m.
+    frame: (f64, f64, f64, f64),
+}
+
+impl Plane {
+    /// The plane's height at (x, y), m.
+    pub fn at(&self, x: f64, y: f64) -> f64 {
+        let (xoff, yoff, xreal, yreal) = self.frame;
+        self.a + self.b * ((x - xoff) / xreal - 0.5) + self.c * ((y - yoff) / yreal - 0.5)
+    }
+}
+
+/// The least-squares plane of the background (MODEL.md §10.1), which [`level_plane`]
+/// subtracts: (a, b, c) minimise Σ (z − a − b·u − c·v)² over the background pixels, heights z
+/// in m at pixel centres. The first fit takes every pixel; then, three times, the background
 /// is re-selected as the pixels whose residual is ≤ median + 3·MAD (MAD = median absolute
 /// deviation of the residuals) and the plane refitted. Particles, being high, drop out.
 /// On an exactly flat background with particles covering less than half the map the plane
-/// is recovered to rounding.
-pub fn level_plane(map: &HeightMap) -> HeightMap {
+/// is recovered to rounding. The zero plane for an inconsistent map.
+pub fn background_plane(map: &HeightMap) -> Plane {
+    let frame = (map.xoff, map.yoff, map.xreal, map.yreal);
     if !map.is_consistent() {
-        return map.clone();
+        return Plane {
+            a: 0.0,
+            b: 0.0,
+            c: 0.0,
+            frame,
+        };
     }
     let (xres, yres) = (map.xres, map.yres);
     // centred, dimensionless coordinates keep the normal equations well conditioned
@@ -47,9 +70,56 @@ pub fn level_plane(map: &HeightMap) -> HeightMap {
         select_background(&residual, &mut background);
         coef = fit_plane(&map.data, &coords, &background);
     }
+    Plane {
+        a: coef[0],
+        b: coef[1],
+        c: coef[2],
+        frame,
+    }
+}
+
+/// Subtract the least-squares plane of the background ([`background_plane`], MODEL.md
+/// §10.1):
+///
+/// ```text
+/// z'(x, y) = z(x, y) − (a + b·u + c·v)
+/// ```
+pub fn level_plane(map: &HeightMap) -> HeightMap {
+    if !map.is_consistent() {
+        return map.clone();
+    }
+    let plane = background_plane(map);
     map.with_data(
         (0..map.data.len())
-            .map(|k| map.data[k] - plane_at(&coef, k))
+            .map(|k| {
+                let (x, y) = map.pixel_centre(k / map.xres, k % map.xres);
+                map.data[k] - plane.at(x, y)
+            })
+            .collect(),
+    )
+}
+
+/// Remove the scan-line offsets and keep the tilt (MODEL.md §10.1): [`level_rows`] of the
+/// plane-levelled map, with the background plane added back. A sphere's image stays a
+/// sphere (subtracting a plane shears it, and shifts its cap-fit apex by the slope times the
+/// cap radius), so this is what [`crate::detect()`] should be given. Heights in m.
+pub fn remove_line_offsets(map: &HeightMap) -> HeightMap {
+    if !map.is_consistent() {
+        return map.clone();
+    }
+    let plane = background_plane(map);
+    let at = |k: usize| {
+        let (x, y) = map.pixel_centre(k / map.xres, k % map.xres);
+        plane.at(x, y)
+    };
+    let levelled =
+        level_rows(&map.with_data((0..map.data.len()).map(|k| map.data[k] - at(k)).collect()));
+    map.with_data(
+        levelled
+            .data
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v + at(k))
             .collect(),
     )
 }
@@ -63,12 +133,21 @@ pub fn level_plane(map: &HeightMap) -> HeightMap {
 /// The background is selected over the whole map (pixels ≤ median + 3·MAD, three rounds), not
 /// row by row, so that a row crossed by particles over more than half its length is still
 /// levelled on its substrate pixels. Selection and subtraction are repeated three times on
-/// the corrected map. A row without background pixels keeps its offset. Heights in m.
+/// the corrected map, after a first subtraction of each row's median over all its pixels
+/// (so that a row offset far beyond the others' spread cannot exclude the whole row from
+/// the background). A row without background pixels keeps that first offset. Heights in m.
 pub fn level_rows(map: &HeightMap) -> HeightMap {
     if !map.is_consistent() {
         return map.clone();
     }
     let mut data = map.data.clone();
+    // a row whose offset is several times the others' spread would fall wholly outside the
+    // map-wide background and keep its offset: first take out each row's own median
+    for row in data.chunks_mut(map.xres) {
+        let mut all = row.to_vec();
+        let offset = median(&mut all).unwrap_or(0.0);
+        row.iter_mut().for_each(|v| *v -= offset);
+    }
     for _ in 0..ROUNDS {
         let mut background = vec![true; data.len()];
         for _ in 0..ROUNDS {

@@ -32,7 +32,7 @@ pub use detect::{
     CentreMethod, DetectOptions, Particle, Segmentation, combine_trace_retrace, detect,
 };
 pub use height_map::HeightMap;
-pub use level::{level_plane, level_rows};
+pub use level::{Plane, background_plane, level_plane, level_rows, remove_line_offsets};
 pub use morphology::{dilate, erode, true_surface};
 pub use score::{Score, score};
 pub use tip::{Kernel, Tip};

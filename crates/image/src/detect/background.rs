@@ -116,7 +116,9 @@ mod tests {
         // pseudo-random values from a linear congruential sequence
         let mut s: u64 = 12345;
         let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         for (xres, yres, w) in [(1, 1, 0), (7, 5, 1), (13, 9, 3), (20, 3, 8), (6, 17, 2)] {
@@ -163,7 +165,10 @@ mod tests {
         }));
         // a neighbour's masked pixels are left out; the map border clips the ring
         mask[10 * xres + 13] = true;
-        assert_eq!(ring(&[10 * xres + 10], &mask, xres, yres).len(), 11 * 11 - 9 - 1);
+        assert_eq!(
+            ring(&[10 * xres + 10], &mask, xres, yres).len(),
+            11 * 11 - 9 - 1
+        );
         assert_eq!(ring(&[0], &mask, xres, yres).len(), 6 * 6 - 2 * 2);
     }
 }
