@@ -130,3 +130,58 @@ fn corrupt_files_give_an_error_with_a_byte_offset() {
     assert!(err.contains("byte") && !err.contains("panicked"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn detect_reads_every_real_gwyddion_file() {
+    // files written by Gwyddion and instruments' exporters (shared/data/gwy/README.md)
+    let Some(dir) = nanopush_testkit::shared_data(env!("CARGO_MANIFEST_DIR"), "gwy") else {
+        return;
+    };
+    // (file, default channel titles, xres, xreal m)
+    let files = [
+        ("gwyfile-test.gwy", vec!["Test"], 128, 128.0),
+        (
+            "PTO_110_Virgin0001.gwy",
+            vec!["HeightRetrace"],
+            256,
+            1.003921568627451e-05,
+        ),
+        ("GwiddionReader_chip.gwy", vec![""], 300, 8e-05),
+        ("GwiddionReader_chip.gsf", vec!["Topography"], 300, 8e-05),
+        ("GwiddionReader_bipm.gwy", vec![""], 500, 5e-06),
+    ];
+    for (name, titles, xres, xreal) in files {
+        let path = dir.join(name);
+        let v = json(&["detect", path.to_str().unwrap(), "--json"]);
+        assert_eq!(v["channels"], serde_json::json!(titles), "{name}");
+        assert_eq!(v["xres"].as_u64(), Some(xres), "{name}");
+        let x = v["xreal_m"].as_f64().unwrap();
+        assert!((x / xreal - 1.0).abs() < 1e-12, "{name}: {x}");
+        for p in v["particles"].as_array().unwrap() {
+            for key in ["x_m", "y_m", "radius_m", "height_m", "apparent_diameter_m"] {
+                let value = p[key].as_f64().unwrap_or(f64::NAN);
+                assert!(value.is_finite(), "{name}: {key} = {value}");
+            }
+            assert!(p["radius_m"].as_f64().unwrap() > 0.0, "{name}");
+        }
+    }
+    // the four channels of the tapping-mode scan by title; a wrong title names the real ones
+    let pto = dir.join("PTO_110_Virgin0001.gwy");
+    for title in ["AmplitudeRetrace", "PhaseRetrace", "1"] {
+        let v = json(&[
+            "detect",
+            pto.to_str().unwrap(),
+            "--json",
+            "--channel",
+            title,
+        ]);
+        assert_eq!(v["channels"].as_array().unwrap().len(), 1, "{title}");
+    }
+    let out = nanopush(&["detect", pto.to_str().unwrap(), "--channel", "Height"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--channel") && err.contains("HeightRetrace") && err.contains("PhaseRetrace"),
+        "{err}"
+    );
+}

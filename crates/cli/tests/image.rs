@@ -63,11 +63,21 @@ fn gwy_image_reads_back_with_size_units_and_the_particle() {
     let q = &found["particles"][0];
     let dx = q["x_m"].as_f64().unwrap() - p["apparent_position"][0].as_f64().unwrap();
     let dy = q["y_m"].as_f64().unwrap() - p["apparent_position"][1].as_f64().unwrap();
-    // a single (trace) channel carries the feedback lag along x: within 3 pixels
+    // both scan directions are combined, which cancels the feedback lag along x: within
+    // half a pixel
+    assert_eq!(
+        found["channels"],
+        serde_json::json!(["Height (trace)", "Height (retrace)"])
+    );
     assert!(
-        dx.abs() < 3.0 * 2.5e-6 / 40.0 && dy.abs() < 0.5 * 2.5e-6 / 30.0,
+        dx.abs() < 0.5 * 2.5e-6 / 40.0 && dy.abs() < 0.5 * 2.5e-6 / 30.0,
         "{dx:e} {dy:e}"
     );
+    // the trace alone carries that lag: within 3 pixels
+    let trace = json(&["detect", out.to_str().unwrap(), "--json", "--channel", "0"]);
+    let q = &trace["particles"][0];
+    let dx = q["x_m"].as_f64().unwrap() - p["apparent_position"][0].as_f64().unwrap();
+    assert!(dx.abs() < 3.0 * 2.5e-6 / 40.0, "{dx:e}");
     // the Python gwyfile package reads the same shape, size, units and values
     if !nanopush_testkit::python_modules(&["gwyfile"]) {
         return;

@@ -31,7 +31,11 @@ fn bench(c: &mut Criterion) {
         *v += noise.sample(&mut rng) + 1e-3 * (k % n) as f64 * 5.0 * nm;
     }
     let levelled = level_rows(&level_plane(&image));
-    for seg in [Segmentation::Threshold, Segmentation::Watershed] {
+    for seg in [
+        Segmentation::Prominence,
+        Segmentation::Threshold,
+        Segmentation::Watershed,
+    ] {
         let opts = DetectOptions {
             segmentation: seg,
             ..DetectOptions::default()
@@ -44,6 +48,7 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("detection 1024x1024, 5 nm/px, 64 particles");
     group.sample_size(20);
     for (name, seg) in [
+        ("detect prominence", Segmentation::Prominence),
         ("detect threshold", Segmentation::Threshold),
         ("detect watershed", Segmentation::Watershed),
     ] {

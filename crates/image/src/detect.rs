@@ -7,7 +7,7 @@ mod segment;
 use rayon::prelude::*;
 
 use crate::height_map::HeightMap;
-use crate::level::{Plane, background_plane, median, select_background};
+use crate::level::{BACKGROUND_SAMPLES, Plane, background_plane, median, select_background};
 use crate::morphology::erode;
 use crate::tip::Tip;
 
@@ -274,9 +274,26 @@ fn binomial_3x3(h: &[f64], xres: usize, yres: usize) -> Vec<f64> {
     pass(&rows, xres, yres, &|k| k / xres)
 }
 
+/// The particles of a scan given as one channel or as its trace and its retrace
+/// (MODEL.md §10.3): [`detect`] on each map, and for a pair [`combine_trace_retrace`], which
+/// cancels the feedback lag along the fast axis and keeps only particles seen both ways.
+pub fn detect_scan(
+    trace: &HeightMap,
+    retrace: Option<&HeightMap>,
+    options: &DetectOptions,
+) -> Vec<Particle> {
+    let found = detect(trace, options);
+    match retrace {
+        Some(r) => combine_trace_retrace(&found, &detect(r, options)),
+        None => found,
+    }
+}
+
 /// The final detections of a trace/retrace pair (MODEL.md §10.3): each trace particle is
 /// paired with the nearest unpaired retrace particle whose centre lies within the trace
-/// particle's radius, and the pair is replaced by its mean (centre, radius, height, sizes).
+/// particle's diameter 2R (a feedback lag shifts the two images apart by up to about R on a
+/// fast scan; touching neighbours are 2R apart), and the pair is replaced by its mean
+/// (centre, radius, height, sizes).
 /// Averaging cancels the first-order feedback lag along the fast axis, which shifts the
 /// trace and the retrace by equal and opposite amounts. Unpaired detections are dropped:
 /// a particle must be seen in both directions. Returns the pairs in trace order.
@@ -289,7 +306,7 @@ pub fn combine_trace_retrace(trace: &[Particle], retrace: &[Particle]) -> Vec<Pa
             let (k, r) = retrace
                 .iter()
                 .enumerate()
-                .filter(|(k, r)| !used[*k] && (r.x - t.x).hypot(r.y - t.y) <= t.radius)
+                .filter(|(k, r)| !used[*k] && (r.x - t.x).hypot(r.y - t.y) <= 2.0 * t.radius)
                 .min_by(|a, b| {
                     let da = (a.1.x - t.x).hypot(a.1.y - t.y);
                     let db = (b.1.x - t.x).hypot(b.1.y - t.y);
@@ -312,12 +329,6 @@ pub fn combine_trace_retrace(trace: &[Particle], retrace: &[Particle]) -> Vec<Pa
         })
         .collect()
 }
-
-/// Largest number of pixels the background statistics are taken from; larger maps are
-/// subsampled with a fixed stride. The median's standard error is then ≈ 1.25·σ/√n, below
-/// 0.005·σ (1.5 pm at σ = 0.3 nm), negligible against the 10·σ threshold and the 0.2-pixel
-/// centre accuracy; 2¹⁶ samples (a 256 × 256 map) take a quarter of the time of 2¹⁸.
-const BACKGROUND_SAMPLES: usize = 1 << 16;
 
 /// Median and MAD of the background (values ≤ median + 3·MAD, three rounds), m, from at
 /// most [`BACKGROUND_SAMPLES`] pixels taken at a fixed stride.

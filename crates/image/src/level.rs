@@ -4,6 +4,13 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::height_map::HeightMap;
 
+/// Largest number of pixels the background statistics (plane, median, MAD) are taken from;
+/// larger maps are subsampled with a fixed stride. The median's standard error is then
+/// ≈ 1.25·σ/√n, below 0.005·σ (1.5 pm at σ = 0.3 nm), negligible against the 10·σ threshold
+/// and the 0.2-pixel centre accuracy; 2¹⁶ samples (a 256 × 256 map) take a quarter of the
+/// time of 2¹⁸.
+pub(crate) const BACKGROUND_SAMPLES: usize = 1 << 16;
+
 /// Rounds of background selection after the first fit (MODEL.md §10.1: iterate three times).
 const ROUNDS: usize = 3;
 
@@ -38,7 +45,8 @@ impl Plane {
 /// is re-selected as the pixels whose residual is ≤ median + 3·MAD (MAD = median absolute
 /// deviation of the residuals) and the plane refitted. Particles, being high, drop out.
 /// On an exactly flat background with particles covering less than half the map the plane
-/// is recovered to rounding. The zero plane for an inconsistent map.
+/// is recovered to rounding. Maps larger than [`BACKGROUND_SAMPLES`] pixels are fitted on
+/// that many pixels taken at a fixed stride. The zero plane for an inconsistent map.
 pub fn background_plane(map: &HeightMap) -> Plane {
     let frame = (map.xoff, map.yoff, map.xreal, map.yreal);
     if !map.is_consistent() {
@@ -49,26 +57,28 @@ pub fn background_plane(map: &HeightMap) -> Plane {
             frame,
         };
     }
-    let (xres, yres) = (map.xres, map.yres);
-    // centred, dimensionless coordinates keep the normal equations well conditioned
-    let coords: Vec<(f64, f64)> = (0..yres)
-        .flat_map(|i| (0..xres).map(move |j| (i, j)))
-        .map(|(i, j)| {
+    let xres = map.xres;
+    // at most BACKGROUND_SAMPLES pixels at a fixed stride, in centred, dimensionless
+    // coordinates (which keep the normal equations well conditioned)
+    let stride = map.data.len().div_ceil(BACKGROUND_SAMPLES).max(1);
+    let picked: Vec<usize> = (0..map.data.len()).step_by(stride).collect();
+    let z: Vec<f64> = picked.iter().map(|&k| map.data[k]).collect();
+    let coords: Vec<(f64, f64)> = picked
+        .iter()
+        .map(|&k| {
             (
-                (j as f64 + 0.5) / xres as f64 - 0.5,
-                (i as f64 + 0.5) / yres as f64 - 0.5,
+                ((k % xres) as f64 + 0.5) / xres as f64 - 0.5,
+                ((k / xres) as f64 + 0.5) / map.yres as f64 - 0.5,
             )
         })
         .collect();
-    let plane_at = |c: &Vector3<f64>, k: usize| c[0] + c[1] * coords[k].0 + c[2] * coords[k].1;
-    let mut background = vec![true; map.data.len()];
-    let mut coef = fit_plane(&map.data, &coords, &background);
+    let plane_at = |c: &Vector3<f64>, n: usize| c[0] + c[1] * coords[n].0 + c[2] * coords[n].1;
+    let mut background = vec![true; z.len()];
+    let mut coef = fit_plane(&z, &coords, &background);
     for _ in 0..ROUNDS {
-        let residual: Vec<f64> = (0..map.data.len())
-            .map(|k| map.data[k] - plane_at(&coef, k))
-            .collect();
+        let residual: Vec<f64> = (0..z.len()).map(|n| z[n] - plane_at(&coef, n)).collect();
         select_background(&residual, &mut background);
-        coef = fit_plane(&map.data, &coords, &background);
+        coef = fit_plane(&z, &coords, &background);
     }
     Plane {
         a: coef[0],
@@ -133,21 +143,14 @@ pub fn remove_line_offsets(map: &HeightMap) -> HeightMap {
 /// The background is selected over the whole map (pixels ≤ median + 3·MAD, three rounds), not
 /// row by row, so that a row crossed by particles over more than half its length is still
 /// levelled on its substrate pixels. Selection and subtraction are repeated three times on
-/// the corrected map, after a first subtraction of each row's median over all its pixels
-/// (so that a row offset far beyond the others' spread cannot exclude the whole row from
-/// the background). A row without background pixels keeps that first offset. Heights in m.
+/// the corrected map. A row without background pixels (its offset far beyond the others'
+/// spread) is shifted by its lowest decile instead, and selected again in the next round.
+/// Heights in m.
 pub fn level_rows(map: &HeightMap) -> HeightMap {
     if !map.is_consistent() {
         return map.clone();
     }
     let mut data = map.data.clone();
-    // a row whose offset is several times the others' spread would fall wholly outside the
-    // map-wide background and keep its offset: first take out each row's own median
-    for row in data.chunks_mut(map.xres) {
-        let mut all = row.to_vec();
-        let offset = median(&mut all).unwrap_or(0.0);
-        row.iter_mut().for_each(|v| *v -= offset);
-    }
     for _ in 0..ROUNDS {
         let mut background = vec![true; data.len()];
         for _ in 0..ROUNDS {
@@ -159,11 +162,24 @@ pub fn level_rows(map: &HeightMap) -> HeightMap {
                 .zip(bg_row)
                 .filter_map(|(v, b)| b.then_some(*v))
                 .collect();
-            let offset = median(&mut bg).unwrap_or(0.0);
+            // a row offset several times the others' spread puts the whole row outside the
+            // map-wide background: take its low decile, substrate unless particles cover
+            // nine tenths of the row, and select again in the next round
+            let offset = median(&mut bg).unwrap_or_else(|| low_decile(row));
             row.iter_mut().for_each(|v| *v -= offset);
         }
     }
     map.with_data(data)
+}
+
+/// The value one tenth of the way up the sorted `row` (m).
+fn low_decile(row: &[f64]) -> f64 {
+    let mut v = row.to_vec();
+    let k = v.len() / 10;
+    if v.is_empty() {
+        return 0.0;
+    }
+    *v.select_nth_unstable_by(k, f64::total_cmp).1
 }
 
 /// Keep as background the values ≤ median + 3·MAD of the current background values.
@@ -301,5 +317,43 @@ mod tests {
         }
         let d = max_abs_diff(&level_rows(&level_plane(&dirty)), &clean);
         assert!(d < 1e-12, "max error {d:e} m");
+    }
+
+    #[test]
+    fn a_row_offset_far_beyond_the_others_is_removed() {
+        // small offsets on every row and 50 nm on two rows (one crossing a particle): those
+        // rows lie wholly above the map-wide background of the first round
+        let clean = particle_image();
+        let mut shifted = clean.clone();
+        let xres = shifted.xres;
+        for i in 0..shifted.yres {
+            let big = if i == 5 || i == 48 { 50.0 * NM } else { 0.0 };
+            let off = big + 0.5 * NM * ((i * 7919) % 13) as f64 / 13.0;
+            shifted.data[i * xres..(i + 1) * xres]
+                .iter_mut()
+                .for_each(|v| *v += off);
+        }
+        let d = max_abs_diff(&level_rows(&shifted), &clean);
+        assert!(d < 1e-12, "max error {d:e} m");
+        // and the plane, then the offsets, with the plane added back, leave a tilt alone
+        let tilted = clean.with_data(
+            (0..clean.data.len())
+                .map(|k| clean.data[k] + 0.01 * clean.pixel_centre(k / xres, k % xres).0)
+                .collect(),
+        );
+        let mut dirty = tilted.clone();
+        for i in 0..dirty.yres {
+            let off = if i == 20 { 40.0 * NM } else { 1.0 * NM * (i % 3) as f64 };
+            dirty.data[i * xres..(i + 1) * xres]
+                .iter_mut()
+                .for_each(|v| *v += off);
+        }
+        // up to the mean offset (1 nm), which the plane's constant takes, and the trend of
+        // the offsets, which its y slope takes
+        let out = remove_line_offsets(&dirty);
+        let diff: Vec<f64> = out.data.iter().zip(&tilted.data).map(|(a, b)| a - b).collect();
+        let mean = diff.iter().sum::<f64>() / diff.len() as f64;
+        let d = diff.iter().map(|v| (v - mean).abs()).fold(0.0, f64::max);
+        assert!(d < 0.1 * NM, "max error {d:e} m");
     }
 }

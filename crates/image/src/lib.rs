@@ -29,7 +29,7 @@ pub mod score;
 pub mod tip;
 
 pub use detect::{
-    CentreMethod, DetectOptions, Particle, Segmentation, combine_trace_retrace, detect,
+    CentreMethod, DetectOptions, Particle, Segmentation, combine_trace_retrace, detect, detect_scan,
 };
 pub use height_map::HeightMap;
 pub use level::{Plane, background_plane, level_plane, level_rows, remove_line_offsets};

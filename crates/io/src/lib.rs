@@ -24,12 +24,15 @@
 //!   `GWYO` formats, [`write_gwy`] writes `GWYP`) and Simple Field `.gsf` files ([`read_gsf`],
 //!   [`write_gsf`]); [`gwy::read_path`] and [`gwy::write_path`] choose by extension.
 //! - Height maps in Gwyddion files: `DataField::try_from(&HeightMap)`,
-//!   `HeightMap::from(&DataField)`, [`write_height_maps`] and [`read_height_maps`].
+//!   `HeightMap::from(&DataField)`, [`write_height_maps`] and [`read_height_maps`];
+//!   [`height_channels`] picks the channel to detect in by title (the height channel, as a
+//!   trace/retrace pair when the file has both scan directions).
 //!
 //! Every writer to a path is atomic: it writes `<path>.tmp`, flushes it to disk and renames it over
 //! `<path>`, so an interrupted run never leaves a half-written file under the final name.
 
 mod atomic;
+mod channels;
 mod delimited;
 mod error;
 pub mod force_trace;
@@ -40,6 +43,7 @@ mod npy;
 mod table;
 pub mod trace;
 
+pub use channels::{ChannelError, HeightChannels, height_channels};
 pub use delimited::{CsvSpec, read_csv, read_csv_header, read_csv_reader, write_csv};
 pub use error::{ColumnProblem, CsvProblem, IoError, Location};
 pub use force_trace::{ForceTrace, ForceTraceError};

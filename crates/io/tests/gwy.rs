@@ -44,19 +44,7 @@ static ALLOCATOR: LargestRequest = LargestRequest;
 
 /// The shared folder of real files, or `None` (with a note) when it is absent.
 fn shared_dir() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/gwy");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        // CI runs beside a copy of shared/: there a missing folder is a broken set-up
-        assert!(
-            !nanopush_testkit::under_ci(),
-            "{} is absent under CI",
-            dir.display()
-        );
-        eprintln!("note: {} is absent; real-file test skipped", dir.display());
-        None
-    }
+    nanopush_testkit::shared_data(env!("CARGO_MANIFEST_DIR"), "gwy")
 }
 
 fn read_shared(dir: &Path, name: &str) -> Vec<u8> {

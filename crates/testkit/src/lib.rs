@@ -48,6 +48,19 @@ pub fn program_runs(program: &str, args: &[&str]) -> bool {
     require(ok, &format!("`{program}`"))
 }
 
+/// The folder `shared/data/<what>` of real files written by other software (beside the
+/// repository's checkout, as `/work/shared` beside `/work/<checkout>`), found from a crate's
+/// `CARGO_MANIFEST_DIR` (`crates/<name>`), or `None` with a note when it is absent.
+///
+/// # Panics
+/// Under CI when it is absent: CI runs beside a copy of `shared/`.
+pub fn shared_data(manifest_dir: &str, what: &str) -> Option<std::path::PathBuf> {
+    let dir = std::path::Path::new(manifest_dir)
+        .join("../../../shared/data")
+        .join(what);
+    require(dir.is_dir(), &dir.display().to_string()).then_some(dir)
+}
+
 /// The common rule: `available`, or a skip note locally and a panic under CI.
 fn require(available: bool, what: &str) -> bool {
     if available {

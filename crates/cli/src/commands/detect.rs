@@ -1,7 +1,6 @@
 //! `nanopush detect`: particles in a height image (Gwyddion `.gwy` or `.gsf`), in the image's
 //! physical coordinates, as a list or JSON, drawn over the image on request.
 
-use anyhow::Context;
 use clap::{Args, ValueEnum};
 use nanopush_image::{CentreMethod, DetectOptions, HeightMap, Segmentation, Tip};
 use serde::Serialize;
@@ -11,6 +10,8 @@ use std::process::ExitCode;
 /// Grain segmentation.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum SegArg {
+    /// Connected grains split at saddles deeper than 2·σ (touching particles of any size).
+    Prominence,
     /// Threshold and 8-connected components.
     Threshold,
     /// Watershed inside the threshold mask (splits touching particles).
@@ -31,9 +32,11 @@ pub enum CentreArg {
 pub struct DetectArgs {
     /// Height image: `.gwy` (Gwyddion native) or `.gsf` (Gwyddion Simple Field); heights in m.
     pub file: PathBuf,
-    /// Channel index (0-based) or title in a multi-channel `.gwy`.
-    #[arg(long, default_value = "0")]
-    pub channel: String,
+    /// Channel index (0-based) or title of a multi-channel `.gwy`: detect in that channel
+    /// alone. Default: the height (topography) channel, its trace and retrace combined when
+    /// the file holds both scan directions.
+    #[arg(long)]
+    pub channel: Option<String>,
     /// Print `{"particles": [...]}` as JSON (SI: m).
     #[arg(long)]
     pub json: bool,
@@ -41,7 +44,7 @@ pub struct DetectArgs {
     #[arg(long, value_name = "FILE.png")]
     pub plot: Option<PathBuf>,
     /// Segmentation.
-    #[arg(long, value_enum, default_value = "watershed")]
+    #[arg(long, value_enum, default_value = "prominence")]
     pub segmentation: SegArg,
     /// Centre method.
     #[arg(long, value_enum, default_value = "cap-fit")]
@@ -57,7 +60,8 @@ pub struct DetectArgs {
     /// Known tip cone half-angle, degrees, 0 ≤ α < 90 (with --tip-radius; default 20).
     #[arg(long, requires = "tip_radius", allow_hyphen_values = true)]
     pub tip_angle_deg: Option<f64>,
-    /// Skip plane and row levelling (the image is already levelled).
+    /// Skip the removal of scan-line offsets (the image has none; detection still takes its
+    /// own background plane and local background).
     #[arg(long)]
     pub no_level: bool,
 }
@@ -109,35 +113,27 @@ fn tip_option(args: &DetectArgs) -> anyhow::Result<Option<Tip>> {
     }))
 }
 
-/// The channel `channel` (index or title) of the file's (title, map) channels.
-fn select(
-    mut channels: Vec<(String, HeightMap)>,
-    channel: &str,
-) -> anyhow::Result<(String, HeightMap)> {
-    let names: Vec<&str> = channels.iter().map(|c| c.0.as_str()).collect();
-    let index = channel
-        .parse::<usize>()
-        .ok()
-        .filter(|&i| i < channels.len())
-        .or_else(|| channels.iter().position(|c| c.0 == channel))
-        .with_context(|| {
-            format!(
-                "--channel {channel}: no such channel; the file has {}: {names:?}",
-                names.len()
-            )
-        })?;
-    Ok(channels.swap_remove(index))
-}
-
 /// Runs `nanopush detect`.
 pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
     let tip = tip_option(args)?;
-    let (title, mut map) = select(nanopush_io::read_height_maps(&args.file)?, &args.channel)?;
-    if !args.no_level {
-        map = nanopush_image::level_rows(&nanopush_image::level_plane(&map));
-    }
+    let channels = nanopush_io::height_channels(
+        nanopush_io::read_height_maps(&args.file)?,
+        args.channel.as_deref(),
+    )
+    .map_err(|e| anyhow::anyhow!("{}: --channel: {e}", args.file.display()))?;
+    let title = channels.titles().join(" + ");
+    let prepare = |m: &HeightMap| {
+        if args.no_level {
+            m.clone()
+        } else {
+            nanopush_image::remove_line_offsets(m)
+        }
+    };
+    let trace = prepare(&channels.trace.1);
+    let retrace = channels.retrace.as_ref().map(|r| prepare(&r.1));
     let options = DetectOptions {
         segmentation: match args.segmentation {
+            SegArg::Prominence => Segmentation::Prominence,
             SegArg::Threshold => Segmentation::Threshold,
             SegArg::Watershed => Segmentation::Watershed,
         },
@@ -149,7 +145,8 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
         tip,
         ..DetectOptions::default()
     };
-    let particles = nanopush_image::detect(&map, &options);
+    let particles = nanopush_image::detect_scan(&trace, retrace.as_ref(), &options);
+    let map = nanopush_image::level_plane(&trace);
     let found: Vec<Found> = particles
         .iter()
         .map(|p| Found {
@@ -169,6 +166,7 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
             serde_json::to_string_pretty(&serde_json::json!({
                 "file": args.file.display().to_string(),
                 "channel": title,
+                "channels": channels.titles(),
                 "xres": map.xres,
                 "yres": map.yres,
                 "xreal_m": map.xreal,
