@@ -343,7 +343,11 @@ mod tests {
         );
         let mut dirty = tilted.clone();
         for i in 0..dirty.yres {
-            let off = if i == 20 { 40.0 * NM } else { 1.0 * NM * (i % 3) as f64 };
+            let off = if i == 20 {
+                40.0 * NM
+            } else {
+                1.0 * NM * (i % 3) as f64
+            };
             dirty.data[i * xres..(i + 1) * xres]
                 .iter_mut()
                 .for_each(|v| *v += off);
@@ -351,7 +355,12 @@ mod tests {
         // up to the mean offset (1 nm), which the plane's constant takes, and the trend of
         // the offsets, which its y slope takes
         let out = remove_line_offsets(&dirty);
-        let diff: Vec<f64> = out.data.iter().zip(&tilted.data).map(|(a, b)| a - b).collect();
+        let diff: Vec<f64> = out
+            .data
+            .iter()
+            .zip(&tilted.data)
+            .map(|(a, b)| a - b)
+            .collect();
         let mean = diff.iter().sum::<f64>() / diff.len() as f64;
         let d = diff.iter().map(|v| (v - mean).abs()).fold(0.0, f64::max);
         assert!(d < 0.1 * NM, "max error {d:e} m");
