@@ -225,7 +225,7 @@ fn local_heights(
     let (base, mad) = background_level(z);
     let sigma = noise.unwrap_or(MAD_TO_SIGMA * mad).max(0.0);
     let z_max = z.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if !(z_max > base) {
+    if z_max.is_nan() || z_max <= base {
         return None;
     }
     let cut = base + (NOISE_FACTOR * sigma).max(FLOOR_FRACTION * (z_max - base));

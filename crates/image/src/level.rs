@@ -45,7 +45,7 @@ impl Plane {
 /// is re-selected as the pixels whose residual is ≤ median + 3·MAD (MAD = median absolute
 /// deviation of the residuals) and the plane refitted. Particles, being high, drop out.
 /// On an exactly flat background with particles covering less than half the map the plane
-/// is recovered to rounding. Maps larger than [`BACKGROUND_SAMPLES`] pixels are fitted on
+/// is recovered to rounding. Maps larger than 2¹⁶ pixels are fitted on
 /// that many pixels taken at a fixed stride. The zero plane for an inconsistent map.
 pub fn background_plane(map: &HeightMap) -> Plane {
     let frame = (map.xoff, map.yoff, map.xreal, map.yreal);

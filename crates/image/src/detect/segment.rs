@@ -274,11 +274,11 @@ pub(crate) fn prominence(
     }
     let mut grain_of = vec![NONE; parent.len()];
     let mut grains: Vec<Grain> = Vec::new();
-    for k in 0..h.len() {
-        if label[k] == NONE {
+    for (k, &l) in label.iter().enumerate() {
+        if l == NONE {
             continue;
         }
-        let r = find(&mut parent, label[k]);
+        let r = find(&mut parent, l);
         if grain_of[r] == NONE {
             grain_of[r] = grains.len();
             grains.push(Vec::new());
