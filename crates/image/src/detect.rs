@@ -1,4 +1,4 @@
-//! Particle detection in a levelled height map (MODEL.md §10.2–10.4).
+//! Particle detection in a height map, above a local background (MODEL.md §10.2–10.4).
 
 mod background;
 mod cap_fit;
@@ -90,7 +90,8 @@ const CAP_FRACTION: f64 = 0.7;
 /// σ of a normal distribution per unit MAD.
 const MAD_TO_SIGMA: f64 = 1.482_602_218_505_602;
 
-/// A detected particle. Lengths in m; heights above the background median.
+/// A detected particle. Lengths in m; heights above the substrate around it (the median of
+/// its ring, MODEL.md §10.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Particle {
     /// Centre x, m, in the map's coordinates ([`HeightMap::pixel_centre`]).

@@ -8,8 +8,10 @@
 //!   [`Kernel`].
 //! - [`morphology`]: the true surface of spheres on a flat, tip dilation (the image) and
 //!   Villarrubia's erosion (the surface reconstruction).
-//! - [`level`]: plane and row levelling on robustly selected background pixels.
-//! - [`mod@detect`]: segmentation (threshold or watershed), sub-pixel centres (cap fit or
+//! - [`level`]: plane and row levelling on robustly selected background pixels, and the
+//!   removal of line offsets that keeps the tilt (what detection should be given).
+//! - [`mod@detect`]: a local background (grey-scale opening), segmentation (prominence,
+//!   threshold or watershed), sub-pixel centres (cap fit or
 //!   centroid), size from height.
 //! - [`mod@score`]: matching detections to ground truth (Hungarian assignment) and error metrics.
 //!
