@@ -4,52 +4,132 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::height_map::HeightMap;
 
+/// Largest number of pixels the background statistics (plane, median, MAD) are taken from;
+/// larger maps are subsampled with a fixed stride. The median's standard error is then
+/// ≈ 1.25·σ/√n, below 0.005·σ (1.5 pm at σ = 0.3 nm), negligible against the 10·σ threshold
+/// and the 0.2-pixel centre accuracy; 2¹⁶ samples (a 256 × 256 map) take a quarter of the
+/// time of 2¹⁸.
+pub(crate) const BACKGROUND_SAMPLES: usize = 1 << 16;
+
 /// Rounds of background selection after the first fit (MODEL.md §10.1: iterate three times).
 const ROUNDS: usize = 3;
 
 /// Background rule: residuals at most median + `MAD_FACTOR`·MAD (MODEL.md §10.1).
 const MAD_FACTOR: f64 = 3.0;
 
-/// Subtract the least-squares plane of the background (MODEL.md §10.1):
-///
-/// ```text
-/// z'(x, y) = z(x, y) − (a + b·x + c·y)
-/// ```
-///
-/// (a, b, c) minimise Σ (z − a − b·x − c·y)² over the background pixels, heights z in m at
-/// pixel centres (x, y). The first fit takes every pixel; then, three times, the background
+/// A plane over a map, z = a + b·u + c·v (a, b, c in m), in the map's centred fractional
+/// coordinates u = (x − x_off)/x_real − ½ and v = (y − y_off)/y_real − ½ (x, y in m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    /// Height at the map's centre, m.
+    pub a: f64,
+    /// Rise across the map's width, m.
+    pub b: f64,
+    /// Rise across the map's height, m.
+    pub c: f64,
+    /// The map's corner and size (x_off, y_off, x_real, y_real), m.
+    frame: (f64, f64, f64, f64),
+}
+
+impl Plane {
+    /// The plane's height at (x, y), m.
+    pub fn at(&self, x: f64, y: f64) -> f64 {
+        let (xoff, yoff, xreal, yreal) = self.frame;
+        self.a + self.b * ((x - xoff) / xreal - 0.5) + self.c * ((y - yoff) / yreal - 0.5)
+    }
+}
+
+/// The least-squares plane of the background (MODEL.md §10.1), which [`level_plane`]
+/// subtracts: (a, b, c) minimise Σ (z − a − b·u − c·v)² over the background pixels, heights z
+/// in m at pixel centres. The first fit takes every pixel; then, three times, the background
 /// is re-selected as the pixels whose residual is ≤ median + 3·MAD (MAD = median absolute
 /// deviation of the residuals) and the plane refitted. Particles, being high, drop out.
 /// On an exactly flat background with particles covering less than half the map the plane
-/// is recovered to rounding.
+/// is recovered to rounding. Maps larger than 2¹⁶ pixels are fitted on
+/// that many pixels taken at a fixed stride. The zero plane for an inconsistent map.
+pub fn background_plane(map: &HeightMap) -> Plane {
+    let frame = (map.xoff, map.yoff, map.xreal, map.yreal);
+    if !map.is_consistent() {
+        return Plane {
+            a: 0.0,
+            b: 0.0,
+            c: 0.0,
+            frame,
+        };
+    }
+    let xres = map.xres;
+    // at most BACKGROUND_SAMPLES pixels at a fixed stride, in centred, dimensionless
+    // coordinates (which keep the normal equations well conditioned)
+    let stride = map.data.len().div_ceil(BACKGROUND_SAMPLES).max(1);
+    let picked: Vec<usize> = (0..map.data.len()).step_by(stride).collect();
+    let z: Vec<f64> = picked.iter().map(|&k| map.data[k]).collect();
+    let coords: Vec<(f64, f64)> = picked
+        .iter()
+        .map(|&k| {
+            (
+                ((k % xres) as f64 + 0.5) / xres as f64 - 0.5,
+                ((k / xres) as f64 + 0.5) / map.yres as f64 - 0.5,
+            )
+        })
+        .collect();
+    let plane_at = |c: &Vector3<f64>, n: usize| c[0] + c[1] * coords[n].0 + c[2] * coords[n].1;
+    let mut background = vec![true; z.len()];
+    let mut coef = fit_plane(&z, &coords, &background);
+    for _ in 0..ROUNDS {
+        let residual: Vec<f64> = (0..z.len()).map(|n| z[n] - plane_at(&coef, n)).collect();
+        select_background(&residual, &mut background);
+        coef = fit_plane(&z, &coords, &background);
+    }
+    Plane {
+        a: coef[0],
+        b: coef[1],
+        c: coef[2],
+        frame,
+    }
+}
+
+/// Subtract the least-squares plane of the background ([`background_plane`], MODEL.md
+/// §10.1):
+///
+/// ```text
+/// z'(x, y) = z(x, y) − (a + b·u + c·v)
+/// ```
 pub fn level_plane(map: &HeightMap) -> HeightMap {
     if !map.is_consistent() {
         return map.clone();
     }
-    let (xres, yres) = (map.xres, map.yres);
-    // centred, dimensionless coordinates keep the normal equations well conditioned
-    let coords: Vec<(f64, f64)> = (0..yres)
-        .flat_map(|i| (0..xres).map(move |j| (i, j)))
-        .map(|(i, j)| {
-            (
-                (j as f64 + 0.5) / xres as f64 - 0.5,
-                (i as f64 + 0.5) / yres as f64 - 0.5,
-            )
-        })
-        .collect();
-    let plane_at = |c: &Vector3<f64>, k: usize| c[0] + c[1] * coords[k].0 + c[2] * coords[k].1;
-    let mut background = vec![true; map.data.len()];
-    let mut coef = fit_plane(&map.data, &coords, &background);
-    for _ in 0..ROUNDS {
-        let residual: Vec<f64> = (0..map.data.len())
-            .map(|k| map.data[k] - plane_at(&coef, k))
-            .collect();
-        select_background(&residual, &mut background);
-        coef = fit_plane(&map.data, &coords, &background);
-    }
+    let plane = background_plane(map);
     map.with_data(
         (0..map.data.len())
-            .map(|k| map.data[k] - plane_at(&coef, k))
+            .map(|k| {
+                let (x, y) = map.pixel_centre(k / map.xres, k % map.xres);
+                map.data[k] - plane.at(x, y)
+            })
+            .collect(),
+    )
+}
+
+/// Remove the scan-line offsets and keep the tilt (MODEL.md §10.1): [`level_rows`] of the
+/// plane-levelled map, with the background plane added back. A sphere's image stays a
+/// sphere (subtracting a plane shears it, and shifts its cap-fit apex by the slope times the
+/// cap radius), so this is what [`crate::detect()`] should be given. Heights in m.
+pub fn remove_line_offsets(map: &HeightMap) -> HeightMap {
+    if !map.is_consistent() {
+        return map.clone();
+    }
+    let plane = background_plane(map);
+    let at = |k: usize| {
+        let (x, y) = map.pixel_centre(k / map.xres, k % map.xres);
+        plane.at(x, y)
+    };
+    let levelled =
+        level_rows(&map.with_data((0..map.data.len()).map(|k| map.data[k] - at(k)).collect()));
+    map.with_data(
+        levelled
+            .data
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v + at(k))
             .collect(),
     )
 }
@@ -63,7 +143,9 @@ pub fn level_plane(map: &HeightMap) -> HeightMap {
 /// The background is selected over the whole map (pixels ≤ median + 3·MAD, three rounds), not
 /// row by row, so that a row crossed by particles over more than half its length is still
 /// levelled on its substrate pixels. Selection and subtraction are repeated three times on
-/// the corrected map. A row without background pixels keeps its offset. Heights in m.
+/// the corrected map. A row without background pixels (its offset far beyond the others'
+/// spread) is shifted by its lowest decile instead, and selected again in the next round.
+/// Heights in m.
 pub fn level_rows(map: &HeightMap) -> HeightMap {
     if !map.is_consistent() {
         return map.clone();
@@ -80,11 +162,24 @@ pub fn level_rows(map: &HeightMap) -> HeightMap {
                 .zip(bg_row)
                 .filter_map(|(v, b)| b.then_some(*v))
                 .collect();
-            let offset = median(&mut bg).unwrap_or(0.0);
+            // a row offset several times the others' spread puts the whole row outside the
+            // map-wide background: take its low decile, substrate unless particles cover
+            // nine tenths of the row, and select again in the next round
+            let offset = median(&mut bg).unwrap_or_else(|| low_decile(row));
             row.iter_mut().for_each(|v| *v -= offset);
         }
     }
     map.with_data(data)
+}
+
+/// The value one tenth of the way up the sorted `row` (m).
+fn low_decile(row: &[f64]) -> f64 {
+    let mut v = row.to_vec();
+    let k = v.len() / 10;
+    if v.is_empty() {
+        return 0.0;
+    }
+    *v.select_nth_unstable_by(k, f64::total_cmp).1
 }
 
 /// Keep as background the values ≤ median + 3·MAD of the current background values.
@@ -222,5 +317,52 @@ mod tests {
         }
         let d = max_abs_diff(&level_rows(&level_plane(&dirty)), &clean);
         assert!(d < 1e-12, "max error {d:e} m");
+    }
+
+    #[test]
+    fn a_row_offset_far_beyond_the_others_is_removed() {
+        // small offsets on every row and 50 nm on two rows (one crossing a particle): those
+        // rows lie wholly above the map-wide background of the first round
+        let clean = particle_image();
+        let mut shifted = clean.clone();
+        let xres = shifted.xres;
+        for i in 0..shifted.yres {
+            let big = if i == 5 || i == 48 { 50.0 * NM } else { 0.0 };
+            let off = big + 0.5 * NM * ((i * 7919) % 13) as f64 / 13.0;
+            shifted.data[i * xres..(i + 1) * xres]
+                .iter_mut()
+                .for_each(|v| *v += off);
+        }
+        let d = max_abs_diff(&level_rows(&shifted), &clean);
+        assert!(d < 1e-12, "max error {d:e} m");
+        // and the plane, then the offsets, with the plane added back, leave a tilt alone
+        let tilted = clean.with_data(
+            (0..clean.data.len())
+                .map(|k| clean.data[k] + 0.01 * clean.pixel_centre(k / xres, k % xres).0)
+                .collect(),
+        );
+        let mut dirty = tilted.clone();
+        for i in 0..dirty.yres {
+            let off = if i == 20 {
+                40.0 * NM
+            } else {
+                1.0 * NM * (i % 3) as f64
+            };
+            dirty.data[i * xres..(i + 1) * xres]
+                .iter_mut()
+                .for_each(|v| *v += off);
+        }
+        // up to the mean offset (1 nm), which the plane's constant takes, and the trend of
+        // the offsets, which its y slope takes
+        let out = remove_line_offsets(&dirty);
+        let diff: Vec<f64> = out
+            .data
+            .iter()
+            .zip(&tilted.data)
+            .map(|(a, b)| a - b)
+            .collect();
+        let mean = diff.iter().sum::<f64>() / diff.len() as f64;
+        let d = diff.iter().map(|v| (v - mean).abs()).fold(0.0, f64::max);
+        assert!(d < 0.1 * NM, "max error {d:e} m");
     }
 }
