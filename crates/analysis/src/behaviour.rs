@@ -269,6 +269,54 @@ pub struct Analysis {
     pub features: Features,
 }
 
+/// The analysis as text: baseline and noise, the landmarks (sample, position in nm, force in
+/// nN), the behaviour with its confidence and the features after E.
+impl std::fmt::Display for Analysis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let e = &self.events;
+        writeln!(
+            f,
+            "baseline {:.3} nN, noise sigma_F {:.3} nN",
+            e.baseline_n * 1e9,
+            e.noise_sigma_n * 1e9
+        )?;
+        for (name, l) in [
+            ("contact B", e.contact),
+            ("shearing E", e.shearing),
+            ("contact loss D", e.contact_loss),
+        ] {
+            match l {
+                Some(l) => writeln!(
+                    f,
+                    "  {name:<16} sample {:>6}  position {:>10.2} nm  F_meas {:>8.2} nN",
+                    l.index,
+                    l.position_m * 1e9,
+                    l.force_n * 1e9
+                )?,
+                None => writeln!(f, "  {name:<16} none")?,
+            }
+        }
+        writeln!(
+            f,
+            "behaviour: {} (confidence {:.2})",
+            self.behaviour.as_str(),
+            self.confidence
+        )?;
+        let x = &self.features;
+        writeln!(
+            f,
+            "  after E: {} samples, mean {:.2} nN, line residual {:.3} nN, {} stick-slip cycles, {} dips (period {:.1} nm), {} second peaks",
+            x.samples,
+            x.mean_force_n * 1e9,
+            x.residual_rms_n * 1e9,
+            x.stick_slip_cycles,
+            x.dips,
+            x.dip_period_m * 1e9,
+            x.second_peaks
+        )
+    }
+}
+
 fn confidence(margin: f64) -> f64 {
     0.5 + 0.5 * margin.clamp(0.0, 1.0)
 }

@@ -28,6 +28,30 @@ pub struct FrictionEstimate {
     pub force_ratio: Option<f64>,
 }
 
+/// One line: μ_s′ (and μ_s) with the model's adhesion, F_ad,s in nN with the model's μ_s′, and
+/// the model-free force ratio.
+impl std::fmt::Display for FrictionEstimate {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "friction (model adhesion): mu_s' = {:.3}",
+            self.static_coefficient
+        )?;
+        if let Some(m) = self.kinetic_coefficient {
+            write!(f, ", mu_s = {m:.3}")?;
+        }
+        write!(
+            f,
+            "; adhesion (model mu_s'): F_ad,s = {:.1} nN",
+            self.adhesion_n * 1e9
+        )?;
+        if let Some(r) = self.force_ratio {
+            write!(f, "; F_slide/F_E = {r:.3}")?;
+        }
+        Ok(())
+    }
+}
+
 /// Estimates from the measured force at E (N) and the mean sliding force (N), baseline removed.
 /// `adhesion_model` is F_ad,s (N) and `static_model` μ_s′ of the set-up the predictor was built
 /// from. `None` when the forces map to no state with N_s > 0.

@@ -4,6 +4,7 @@
 use crate::behaviour::Behaviour;
 use crate::events::Events;
 use serde::Serialize;
+use std::fmt;
 
 /// Ground-truth landmark indices of one trace (0-based samples; `None` when absent).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
@@ -41,6 +42,29 @@ impl Confusion {
     }
 }
 
+/// The matrix as text: one row per true class, one column per predicted class, then the
+/// class accuracy in percent (`-` without traces).
+impl fmt::Display for Confusion {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:>14}", "")?;
+        for b in Behaviour::ALL {
+            write!(f, "{:>13}", b.as_str())?;
+        }
+        writeln!(f, "{:>10}", "accuracy")?;
+        for (b, row) in Behaviour::ALL.iter().zip(self.counts) {
+            write!(f, "{:>14}", b.as_str())?;
+            for c in row {
+                write!(f, "{c:>13}")?;
+            }
+            match self.accuracy(*b) {
+                Some(a) => writeln!(f, "{:>9.1}%", 100.0 * a)?,
+                None => writeln!(f, "{:>10}", "-")?,
+            }
+        }
+        Ok(())
+    }
+}
+
 /// One landmark's scoring over a set of traces.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct LandmarkErrors {
@@ -52,6 +76,9 @@ pub struct LandmarkErrors {
     pub missed: u32,
     /// Traces with a detection but no landmark in truth.
     pub spurious: u32,
+    /// Traces whose detection lies more than the tolerance before the true landmark (for B:
+    /// a false early contact).
+    pub early: u32,
     /// Largest |detected − true| index where both exist, samples.
     pub max_error: usize,
     /// Mean |detected − true| index where both exist, samples.
@@ -73,6 +100,8 @@ impl LandmarkErrors {
                 self.mean_error += (e as f64 - self.mean_error) / f64::from(self.both);
                 if e <= tolerance {
                     self.within += 1;
+                } else if f < t {
+                    self.early += 1;
                 }
             }
         }
@@ -87,10 +116,38 @@ impl LandmarkErrors {
     }
 }
 
+/// One line per landmark: the fraction within the tolerance, misses, spurious detections and
+/// the index errors.
+impl fmt::Display for EventErrors {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (name, l) in [
+            ("contact B", &self.contact),
+            ("shearing E", &self.shearing),
+            ("contact loss D", &self.contact_loss),
+        ] {
+            writeln!(
+                f,
+                "{name:<15} within {} samples: {:.1}% ({} of {}); missed {}, spurious {}, early {}, max error {}, mean error {:.2} samples",
+                self.tolerance,
+                100.0 * l.fraction_within(),
+                l.within,
+                l.total,
+                l.missed,
+                l.spurious,
+                l.early,
+                l.max_error,
+                l.mean_error
+            )?;
+        }
+        Ok(())
+    }
+}
+
 /// Landmark errors of B, E and D.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct EventErrors {
     /// Tolerance, samples.
+    #[serde(rename = "tolerance_samples")]
     pub tolerance: usize,
     /// Contact B.
     pub contact: LandmarkErrors,

@@ -198,6 +198,38 @@ impl Predictor {
     }
 }
 
+impl Predictor {
+    /// The predicted particle centre along a trace while the tip touches the particle: from B
+    /// to D (to the end without D), one `(stage position, particle centre)` pair (m, m) per
+    /// sample the table covers, with the force measured against the baseline of `events`.
+    /// Empty without B.
+    pub fn track(
+        &self,
+        positions_m: &[f64],
+        forces_n: &[f64],
+        events: &crate::Events,
+    ) -> Vec<(f64, f64)> {
+        let Some(b) = events.contact else {
+            return Vec::new();
+        };
+        let end = events
+            .contact_loss
+            .map_or(positions_m.len(), |d| d.index)
+            .min(positions_m.len())
+            .min(forces_n.len());
+        (b.index..end)
+            .filter_map(|k| {
+                self.estimate(
+                    positions_m[k],
+                    forces_n[k] - events.baseline_n,
+                    events.noise_sigma_n,
+                )
+                .map(|s| (positions_m[k], s.position_m))
+            })
+            .collect()
+    }
+}
+
 fn table_or(ctx: &PushContext, fallback: &[ForceState]) -> Vec<ForceState> {
     let t = table(ctx, 0.0);
     if t.len() >= 2 { t } else { fallback.to_vec() }

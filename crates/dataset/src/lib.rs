@@ -26,9 +26,15 @@
 //!   traces as `dataset.json`; [`DatasetSpec::resume`] decides whether a folder holding one set
 //!   may be extended by another request.
 //!
+//! - [`folder`]: a set's folder (`dataset.json`, the records and traces), read through
+//!   `nanopush-io` and scored by the analysis ([`folder::evaluate`]).
+//!
 //! The force noise of a trace is the simulator's own (`stage.force_noise`, 0.1–0.5 nN).
 //! Rotation is aimed at through the spatial model (`simulation.model = "spatial"` with a
-//! lateral offset of 0.25–0.45 R and 800 nm of travel). Pure: no files, terminal or clock.
+//! lateral offset of 0.25–0.45 R and 800 nm of travel). No terminal or clock; files only
+//! through `nanopush-io`, in [`folder`].
+
+pub mod folder;
 
 use nanopush_analysis::{Behaviour, TruthEvents};
 use nanopush_io::PushTrace;

@@ -225,6 +225,17 @@ pub enum IoError {
         /// The encoder's error.
         source: serde_json::Error,
     },
+    /// A JSON file that is not what the reader expects (the decoder's message names the line
+    /// and column, and what was expected there).
+    #[error("{}: not {what}: {source}", .path.display())]
+    JsonRead {
+        /// The file.
+        path: PathBuf,
+        /// What the file should hold (`a dataset spec`, ...).
+        what: String,
+        /// The decoder's error.
+        source: serde_json::Error,
+    },
 }
 
 impl IoError {

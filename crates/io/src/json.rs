@@ -55,6 +55,21 @@ pub fn write_columns_json(table: &Table, path: impl AsRef<Path>) -> Result<(), I
     write_json(&ColumnsDoc::of(table), path)
 }
 
+/// Reads a JSON file as a `T`; `what` names what the file should hold, for the message (which
+/// also names the line and column the decoder stopped at).
+pub fn read_json<T: serde::de::DeserializeOwned>(
+    path: impl AsRef<Path>,
+    what: &str,
+) -> Result<T, IoError> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
+    serde_json::from_str(&text).map_err(|source| IoError::JsonRead {
+        path: path.to_owned(),
+        what: what.to_owned(),
+        source,
+    })
+}
+
 /// Writes `value` as pretty-printed JSON with a trailing newline. Atomic.
 pub fn write_json<T: Serialize + ?Sized>(value: &T, path: impl AsRef<Path>) -> Result<(), IoError> {
     let path = path.as_ref();

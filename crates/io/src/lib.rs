@@ -19,7 +19,8 @@
 //!   mode labels) and [`PushTrace`], its plain-data form with the writer and the reader.
 //! - Force traces ([`force_trace`]): [`ForceTrace`] (position, force, time in SI) read from a
 //!   `trace.csv` or from any delimited text by the `POS,FORCE[,TIME]` column rule.
-//! - JSON: [`write_json`] for any `Serialize` value (pretty, trailing newline).
+//! - JSON: [`write_json`] for any `Serialize` value (pretty, trailing newline), [`read_json`]
+//!   for any `Deserialize` one (the error names the file, line and column).
 //! - Gwyddion images ([`gwy`]): native `.gwy` files ([`read_gwy`] reads the new `GWYP` and old
 //!   `GWYO` formats, [`write_gwy`] writes `GWYP`) and Simple Field `.gsf` files ([`read_gsf`],
 //!   [`write_gsf`]); [`gwy::read_path`] and [`gwy::write_path`] choose by extension.
@@ -45,7 +46,7 @@ pub use error::{ColumnProblem, CsvProblem, IoError, Location};
 pub use force_trace::{ForceTrace, ForceTraceError};
 pub use gwy::{Channel, DataField, GwyError, GwyFile, read_gsf, read_gwy, write_gsf, write_gwy};
 pub use height_map::{read_height_maps, write_height_maps};
-pub use json::{ColumnDoc, ColumnsDoc, write_columns_json, write_json};
+pub use json::{ColumnDoc, ColumnsDoc, read_json, write_columns_json, write_json};
 pub use npy::{sidecar_path, write_npy};
 pub use table::{Column, ColumnData, MAX_LABELS, Table, check_monotonic};
 pub use trace::PushTrace;

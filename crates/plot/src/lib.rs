@@ -8,8 +8,10 @@
 //! touches the file system. Text uses the embedded DejaVu Sans font (licence: Bitstream Vera /
 //! public-domain DejaVu changes, via the `dejavu` crate), so no system font is needed.
 
+mod force_trace;
 mod map;
 
+pub use force_trace::TraceFigure;
 pub use map::MapFigure;
 
 use plotters::coord::Shift;
