@@ -61,6 +61,12 @@ const FLAT_FRACTION: f64 = 0.05;
 const ABRUPT_LOSS: f64 = 0.5;
 /// Rotation: samples before the loss run searched for that force.
 const RECENT: usize = 16;
+/// Stick–slip: the skewness of the force increments after E is at most this (slow rise,
+/// sudden drop: a saw-tooth has few large negative increments and many small positive ones).
+const SAWTOOTH_SKEW: f64 = -0.5;
+/// Rolling: the returns to the zero band after E whose spacing has a coefficient of variation
+/// at most this are periodic.
+const MAX_TOUCH_CV: f64 = 0.5;
 /// Second-peak prominence as a fraction of F_E (MODEL.md §11.2).
 const PEAK_FRACTION: f64 = 0.1;
 
@@ -148,6 +154,16 @@ pub struct Features {
     pub dip_period_m: f64,
     /// Coefficient of variation of the dip spacing (samples); 0 with fewer than three dips.
     pub dip_spacing_cv: f64,
+    /// Skewness of the force increments after E (negative: slow rise, sudden drop).
+    pub increment_skewness: f64,
+    /// Returns of the force to the zero band after E (each entry from above twice the band).
+    pub zero_returns: u32,
+    /// Mean stage travel between returns to zero (the rolling period), m; 0 with fewer than
+    /// two.
+    pub zero_return_period_m: f64,
+    /// Coefficient of variation of the spacing of the returns to zero (samples); 0 with fewer
+    /// than three.
+    pub zero_return_cv: f64,
     /// Second peaks after E.
     pub second_peaks: u32,
     /// Stage position of the last second peak, m.
@@ -183,6 +199,18 @@ struct Accumulator {
     spacing_mean: f64,
     spacing_m2: f64,
     travel_between_dips: f64,
+    inc_n: u64,
+    inc_s1: f64,
+    inc_s2: f64,
+    inc_s3: f64,
+    // returns to zero: armed once the force left twice the zero band
+    armed: bool,
+    touches: u32,
+    last_touch: Option<(u64, f64)>,
+    first_touch_y: f64,
+    touch_n: u64,
+    touch_mean: f64,
+    touch_m2: f64,
     trough: f64,
     in_second_rise: bool,
     second_peaks: u32,
@@ -216,6 +244,17 @@ impl Accumulator {
             spacing_mean: 0.0,
             spacing_m2: 0.0,
             travel_between_dips: 0.0,
+            inc_n: 0,
+            inc_s1: 0.0,
+            inc_s2: 0.0,
+            inc_s3: 0.0,
+            armed: false,
+            touches: 0,
+            last_touch: None,
+            first_touch_y: 0.0,
+            touch_n: 0,
+            touch_mean: 0.0,
+            touch_m2: 0.0,
             trough: f64::INFINITY,
             in_second_rise: false,
             second_peaks: 0,
@@ -403,6 +442,30 @@ impl OnlineAnalyzer {
         let drop = (DROP_SIGMAS * sigma).max(DROP_FRACTION * a.mean_y.abs());
         let tolerance = (FLAT_SIGMAS * sigma).max(FLAT_FRACTION * a.mean_y.abs());
         let increment = f - a.prev;
+        if a.n > 1 {
+            a.inc_n += 1;
+            a.inc_s1 += increment;
+            a.inc_s2 += increment * increment;
+            a.inc_s3 += increment * increment * increment;
+        }
+        // returns to zero
+        let band = self.params.detector.zero_band(sigma);
+        if f.abs() > 2.0 * band {
+            a.armed = true;
+        } else if a.armed && f.abs() <= band {
+            a.armed = false;
+            if let Some((last, _)) = a.last_touch {
+                let spacing = (a.n - last) as f64;
+                a.touch_n += 1;
+                let ds = spacing - a.touch_mean;
+                a.touch_mean += ds / a.touch_n as f64;
+                a.touch_m2 += ds * (spacing - a.touch_mean);
+            } else {
+                a.first_touch_y = y;
+            }
+            a.touches += 1;
+            a.last_touch = Some((a.n, y));
+        }
         // rolling dip recovery
         if let Some((level, since)) = a.pending {
             if f >= level - tolerance {
@@ -489,6 +552,25 @@ impl OnlineAnalyzer {
             } else {
                 0.0
             },
+            increment_skewness: if a.inc_n >= 3 {
+                let n = a.inc_n as f64;
+                let m = a.inc_s1 / n;
+                let m2 = a.inc_s2 / n - m * m;
+                let m3 = a.inc_s3 / n - 3.0 * m * a.inc_s2 / n + 2.0 * m * m * m;
+                if m2 > 0.0 { m3 / m2.powf(1.5) } else { 0.0 }
+            } else {
+                0.0
+            },
+            zero_returns: a.touches,
+            zero_return_period_m: match a.last_touch {
+                Some((_, y)) if a.touches >= 2 => (y - a.first_touch_y) / f64::from(a.touches - 1),
+                _ => 0.0,
+            },
+            zero_return_cv: if a.touch_n >= 2 && a.touch_mean > 0.0 {
+                (a.touch_m2 / (a.touch_n - 1) as f64).sqrt() / a.touch_mean
+            } else {
+                0.0
+            },
             second_peaks: a.second_peaks,
             second_peak_position_m: a.second_peak,
             max_force_n: if a.max_force.is_finite() {
@@ -553,7 +635,11 @@ impl OnlineAnalyzer {
             };
             return (Behaviour::NoMotion, confidence(m));
         }
-        if x.stick_slip_cycles >= MIN_CYCLES {
+        if x.zero_returns >= MIN_DIPS && x.zero_return_cv <= MAX_TOUCH_CV {
+            let m = f64::from(x.zero_returns - MIN_DIPS + 1) / f64::from(MIN_DIPS);
+            return (Behaviour::Rolling, confidence(m));
+        }
+        if x.stick_slip_cycles >= MIN_CYCLES && x.increment_skewness <= SAWTOOTH_SKEW {
             let m = f64::from(x.stick_slip_cycles - MIN_CYCLES + 1) / f64::from(MIN_CYCLES);
             return (Behaviour::StickSlip, confidence(m));
         }

@@ -42,8 +42,19 @@
 use serde::Serialize;
 use std::fmt;
 
+/// Samples at the start that are always baseline (no contact test before the noise is known).
+pub const WARMUP: usize = 8;
+/// Contact: the force must stand this many σ_F above the baseline (one-sided; a false alarm
+/// probability of 3·10⁻⁷ per sample of white Gaussian noise).
+const CONTACT_SIGMAS: f64 = 5.0;
+/// Contact onset: of the ramp onsets whose residual sum of squares lies within this many σ_F²
+/// of the best fit, the latest is B.
+const ONSET_SSE_SIGMAS: f64 = 4.0;
+/// Noise estimate: a first difference larger than this many of its σ (√2·σ_F) is an outlier
+/// and is left out.
+const OUTLIER_SIGMAS: f64 = 5.0;
 /// Snap-in test: a run before B whose mean lies this many standard errors below the baseline.
-const SNAP_SIGMAS: f64 = 3.5;
+const SNAP_SIGMAS: f64 = 4.5;
 /// Samples looked back for the snap-in run (the largest latency of B).
 pub const HISTORY: usize = 13;
 /// E: the increment into the candidate is at least this fraction of the mean stick slope.
@@ -219,7 +230,11 @@ pub struct OnlineDetector {
     // baseline (Welford)
     base_n: u64,
     base_mean: f64,
-    base_m2: f64,
+    // noise: first differences of the free samples (the first WARMUP kept for a median start)
+    diff_n: u64,
+    diff_sq: f64,
+    warm: [f64; WARMUP],
+    warm_done: bool,
     // the last two samples (k−1, k−2 relative to the one being pushed)
     prev: Past,
     prev2: Past,
@@ -245,7 +260,10 @@ impl OnlineDetector {
             phase: Phase::Free,
             base_n: 0,
             base_mean: 0.0,
-            base_m2: 0.0,
+            diff_n: 0,
+            diff_sq: 0.0,
+            warm: [0.0; WARMUP],
+            warm_done: false,
             prev: Past::default(),
             prev2: Past::default(),
             contact: None,
@@ -272,12 +290,61 @@ impl OnlineDetector {
         self.base_mean
     }
 
-    /// Baseline noise σ_F, N (0 with fewer than two baseline samples).
+    /// Baseline noise σ_F, N, from the first differences of the free samples (robust: so a
+    /// drifting or tilted baseline does not inflate it): during the first [`WARMUP`]
+    /// differences 1.4826·median|ΔF|/√2, then √(mean ΔF²/2) over the differences within
+    /// 5·√2·σ_F of zero. 0 before the first difference.
     pub fn noise_sigma(&self) -> f64 {
-        if self.base_n < 2 {
+        let n = self.diff_n as usize;
+        if n == 0 {
             0.0
+        } else if !self.warm_done {
+            let mut d = [0.0; WARMUP];
+            d[..n].copy_from_slice(&self.warm[..n]);
+            let d = &mut d[..n];
+            d.sort_by(f64::total_cmp);
+            let median = if n % 2 == 1 {
+                d[n / 2]
+            } else {
+                0.5 * (d[n / 2 - 1] + d[n / 2])
+            };
+            1.4826 * median / std::f64::consts::SQRT_2
         } else {
-            (self.base_m2 / (self.base_n - 1) as f64).sqrt()
+            (self.diff_sq / (2.0 * n as f64)).sqrt()
+        }
+    }
+
+    /// The contact threshold: max(F_th, 5·σ_F·(1 + 10/ν)·√(1 + 1/n)), N, with n the baseline
+    /// samples (the baseline's own uncertainty widens it) and ν the noise estimate's
+    /// differences: (1 + 10/ν) follows the tail of Student's t at this false-alarm level
+    /// (×2.25 at ν = 8, ×1.33 at 30, ×1.1 at 100), for a σ_F estimated from few samples.
+    pub fn contact_threshold(&self) -> f64 {
+        let n = self.base_n.max(1) as f64;
+        let nu = self.diff_n.max(1) as f64;
+        self.params
+            .contact_threshold
+            .max(CONTACT_SIGMAS * self.noise_sigma() * (1.0 + 10.0 / nu) * (1.0 + 1.0 / n).sqrt())
+    }
+
+    fn add_difference(&mut self, d: f64) {
+        let n = self.diff_n as usize;
+        if !self.warm_done && n < WARMUP {
+            self.warm[n] = d.abs();
+            self.diff_n += 1;
+            return;
+        }
+        let sigma = self.noise_sigma();
+        let limit = OUTLIER_SIGMAS * std::f64::consts::SQRT_2 * sigma;
+        if !self.warm_done {
+            // the warm-up differences join the mean square once the median has screened them
+            self.warm_done = true;
+            let kept = self.warm.iter().filter(|v| **v <= limit);
+            self.diff_sq = kept.clone().map(|v| v * v).sum();
+            self.diff_n = kept.count() as u64;
+        }
+        if sigma == 0.0 || d.abs() <= limit {
+            self.diff_sq += d * d;
+            self.diff_n += 1;
         }
     }
 
@@ -344,8 +411,10 @@ impl OnlineDetector {
     }
 
     fn free(&mut self, k: usize, now: Past) -> Option<Detection> {
-        if (now.force - self.base_mean).abs() > self.params.contact_threshold {
-            let (index, at) = self.snap_in_start(k).unwrap_or((k, now));
+        let ready = k >= WARMUP;
+        if ready && now.force - self.base_mean > self.contact_threshold() {
+            let onset = self.ramp_onset(k, now);
+            let (index, at) = self.snap_in_start(onset.0, k).unwrap_or(onset);
             let d = Detection {
                 kind: EventKind::Contact,
                 index,
@@ -358,28 +427,87 @@ impl OnlineDetector {
             return Some(d);
         }
         self.history[k % HISTORY] = now;
-        // a sample joins the baseline one sample late, so a snap-in just before B stays out
+        // a sample joins the baseline and the noise estimate one sample late, so a snap-in
+        // just before B stays out
         if let Some(f) = self.pending_base.replace(now.force) {
+            if self.base_n > 0 {
+                self.add_difference(f - self.prev2.force);
+            }
             self.base_n += 1;
             let delta = f - self.base_mean;
             self.base_mean += delta / self.base_n as f64;
-            self.base_m2 += delta * (f - self.base_mean);
         }
         None
     }
 
-    /// The earliest j in the last [`HISTORY`] samples before k from which the mean force sits
-    /// below the baseline by more than 3.5·σ_F/√(k − j), starting with a sample below F₀ − σ_F:
-    /// an adhesive contact that rests in tension before the rise (a stage that pauses between
-    /// steps). `None` without such a run.
-    fn snap_in_start(&self, k: usize) -> Option<(usize, Past)> {
+    /// The start of the rise that crossed the contact threshold at sample k: the onset j of the
+    /// ramp F − F₀ = a·(i − j + 1) (zero before j) that fits the last [`HISTORY`] samples best
+    /// in least squares; of the onsets whose residual sum of squares lies within 4·σ_F² of the
+    /// best, the latest (an onset the noise cannot place is not moved earlier).
+    fn ramp_onset(&self, k: usize, now: Past) -> (usize, Past) {
+        let first = k
+            .saturating_sub(HISTORY - 1)
+            .max(k.saturating_sub(self.base_n as usize));
+        let d = |i: usize| {
+            let f = if i == k {
+                now.force
+            } else {
+                self.history[i % HISTORY].force
+            };
+            f - self.base_mean
+        };
+        let sse = |j: usize| {
+            let (mut num, mut den, mut before) = (0.0, 0.0, 0.0);
+            for i in first..=k {
+                if i < j {
+                    before += d(i) * d(i);
+                } else {
+                    let x = (i + 1 - j) as f64;
+                    num += d(i) * x;
+                    den += x * x;
+                }
+            }
+            let a = num / den;
+            let after: f64 = (j..=k)
+                .map(|i| {
+                    let r = d(i) - a * (i + 1 - j) as f64;
+                    r * r
+                })
+                .sum();
+            before + after
+        };
+        let fits: [f64; HISTORY] = std::array::from_fn(|m| {
+            let j = first + m;
+            if j <= k { sse(j) } else { f64::INFINITY }
+        });
+        let best = fits.iter().copied().fold(f64::INFINITY, f64::min);
+        let sigma = self.noise_sigma();
+        let j = (first..=k)
+            .rev()
+            .find(|&j| fits[j - first] <= best + ONSET_SSE_SIGMAS * sigma * sigma)
+            .unwrap_or(k);
+        let at = if j == k {
+            now
+        } else {
+            self.history[j % HISTORY]
+        };
+        (j, at)
+    }
+
+    /// The earliest j in the last [`HISTORY`] samples before `onset` (the ring holds the samples
+    /// before k) from which the mean force sits below the baseline by more than
+    /// 3.5·σ_F/√(onset − j), starting with a sample below F₀ − σ_F: an adhesive contact that
+    /// rests in tension before the rise (a stage that pauses between steps). `None` without
+    /// such a run.
+    fn snap_in_start(&self, onset: usize, k: usize) -> Option<(usize, Past)> {
         let sigma = self.noise_sigma().max(1e-3 * self.params.contact_threshold);
         let earliest = k
             .saturating_sub(HISTORY)
             .max(k.saturating_sub(self.base_n as usize + 1));
         let tensile = |j: usize| self.history[j % HISTORY].force - self.base_mean < -sigma;
-        // the run may end one sample before k − 1 (the sample where the stage starts to press)
-        let end = (earliest..k).rev().take(2).find(|&j| tensile(j))?;
+        // the run may end one sample before onset − 1 (the sample where the stage starts to
+        // press)
+        let end = (earliest..onset).rev().take(2).find(|&j| tensile(j))?;
         let mut start = end;
         while start > earliest && tensile(start - 1) {
             start -= 1;

@@ -39,6 +39,14 @@ pub enum FolderError {
         /// The folder.
         dir: PathBuf,
     },
+    /// The folder holds another set.
+    #[error("{}: holds another set: {mismatch}", .dir.display())]
+    OtherSet {
+        /// The folder.
+        dir: PathBuf,
+        /// The first difference.
+        mismatch: crate::SpecMismatch,
+    },
     /// A record the spec lists is not there.
     #[error("{}: missing; the set lists traces 0..{} (finish it with `nanopush dataset --out {} --n {} --seed {}{}`)",
         .path.display(), .spec.n, .dir.display(), .spec.n, .spec.seed,
@@ -80,6 +88,46 @@ pub enum FolderError {
         /// Why.
         source: TraceError,
     },
+}
+
+/// Writes a set of `n` traces of the seed-signature generator ([`crate::signatures`]) into
+/// `dir`: `dataset.json` (generator `signatures` with the noise range), then per trace the
+/// `trace.csv` columns and the record, each file atomically. Trace i's seed is
+/// [`crate::signatures::trace_seed`]`(seed, i)`. `noise_n` is the σ_F range, N (rounded to
+/// whole pN in the spec). A folder that holds another set is refused.
+pub fn write_signatures(
+    dir: &Path,
+    seed: u64,
+    n: usize,
+    noise_n: (f64, f64),
+) -> Result<DatasetSpec, FolderError> {
+    let pn = |v: f64| (v * 1e12).round().clamp(0.0, f64::from(u32::MAX)) as u32;
+    let spec = DatasetSpec {
+        generator: crate::Generator::Signatures {
+            noise_min_pn: pn(noise_n.0),
+            noise_max_pn: pn(noise_n.1),
+        },
+        ..DatasetSpec::new(seed, n, true)
+    };
+    if let Some(existing) = read_spec(dir)? {
+        spec.resume(&existing)
+            .map_err(|mismatch| FolderError::OtherSet {
+                dir: dir.to_owned(),
+                mismatch,
+            })?;
+    }
+    nanopush_io::write_json(&spec, dir.join(SPEC_FILE))?;
+    let range = (
+        f64::from(pn(noise_n.0)) * 1e-12,
+        f64::from(pn(noise_n.1)) * 1e-12,
+    );
+    for i in 0..n {
+        let (record, trace) =
+            crate::signatures::generate(crate::signatures::trace_seed(seed, i), i, range);
+        trace.write_csv(dir.join(&record.trace))?;
+        nanopush_io::write_json(&record, dir.join(format!("{}.json", crate::stem(i))))?;
+    }
+    Ok(spec)
 }
 
 /// Reads `DIR/dataset.json`; `None` when the folder has none.

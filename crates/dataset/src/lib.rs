@@ -26,6 +26,8 @@
 //!   traces as `dataset.json`; [`DatasetSpec::resume`] decides whether a folder holding one set
 //!   may be extended by another request.
 //!
+//! - [`signatures`]: a second generator, independent of the simulator, that draws traces from
+//!   the seed's descriptions of each behaviour (its own code path; [`Generator::Signatures`]).
 //! - [`folder`]: a set's folder (`dataset.json`, the records and traces), read through
 //!   `nanopush-io` and scored by the analysis ([`folder::evaluate`]).
 //!
@@ -35,6 +37,7 @@
 //! through `nanopush-io`, in [`folder`].
 
 pub mod folder;
+pub mod signatures;
 
 use nanopush_analysis::{Behaviour, TruthEvents};
 use nanopush_io::PushTrace;
@@ -357,6 +360,33 @@ pub struct DatasetSpec {
     pub n: usize,
     /// Whether the rotation class is generated.
     pub rotation: bool,
+    /// Which generator made the traces (the simulator when the key is absent).
+    #[serde(default, skip_serializing_if = "Generator::is_simulator")]
+    pub generator: Generator,
+}
+
+/// The generator of a set's traces.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Generator {
+    /// [`generate`]: scenario variations run through the simulator.
+    #[default]
+    Simulator,
+    /// [`signatures::generate`]: the seed's trace shapes, with the force noise σ_F uniform
+    /// between the two bounds, pN (integers, so that a spec compares exactly).
+    Signatures {
+        /// Lower bound of σ_F, pN.
+        noise_min_pn: u32,
+        /// Upper bound of σ_F, pN.
+        noise_max_pn: u32,
+    },
+}
+
+impl Generator {
+    /// Whether this is the simulator (the key is then left out of `dataset.json`).
+    pub fn is_simulator(&self) -> bool {
+        *self == Generator::Simulator
+    }
 }
 
 /// How a request relates to the set a folder already holds ([`DatasetSpec::resume`]).
@@ -396,6 +426,13 @@ pub enum SpecMismatch {
         /// Asked for.
         asked: bool,
     },
+    /// Another generator.
+    Generator {
+        /// The folder's.
+        found: Generator,
+        /// Asked for.
+        asked: Generator,
+    },
     /// Fewer traces than the folder's set has.
     Smaller {
         /// The folder's.
@@ -423,6 +460,10 @@ impl fmt::Display for SpecMismatch {
                 on(found),
                 on(asked)
             ),
+            SpecMismatch::Generator { found, asked } => write!(
+                f,
+                "generator: the folder's set was made by {found:?}, this run asks for {asked:?}"
+            ),
             SpecMismatch::Smaller { found, asked } => write!(
                 f,
                 "n: the folder's set has {found} traces, this run asks for {asked}; \
@@ -443,6 +484,7 @@ impl DatasetSpec {
             seed,
             n,
             rotation,
+            generator: Generator::Simulator,
         }
     }
 
@@ -466,6 +508,12 @@ impl DatasetSpec {
             return Err(SpecMismatch::Rotation {
                 found: existing.rotation,
                 asked: self.rotation,
+            });
+        }
+        if existing.generator != self.generator {
+            return Err(SpecMismatch::Generator {
+                found: existing.generator,
+                asked: self.generator,
             });
         }
         match self.n.cmp(&existing.n) {
