@@ -61,6 +61,11 @@ const FLAT_FRACTION: f64 = 0.05;
 const ABRUPT_LOSS: f64 = 0.5;
 /// Rotation: samples before the loss run searched for that force.
 const RECENT: usize = 16;
+/// Rotation by an abrupt loss: the least-squares line after E changes by less than this
+/// fraction of F̄ over the segment (the sliding level held before the loss).
+const LEVEL_CHANGE: f64 = 0.5;
+/// Rolling: a return to zero comes within max(F_zero, this fraction of F̄) of zero.
+const ZERO_RETURN_FRACTION: f64 = 0.25;
 /// Stick–slip: the skewness of the force increments after E is at most this (slow rise,
 /// sudden drop: a saw-tooth has few large negative increments and many small positive ones).
 const SAWTOOTH_SKEW: f64 = -0.5;
@@ -144,6 +149,9 @@ pub struct Features {
     pub residual_rms_n: f64,
     /// Slope of the least-squares line F(y), N/m.
     pub slope_n_per_m: f64,
+    /// Change of that line over the segment, slope × √12·SD(y) (the span of a uniform
+    /// travel), N.
+    pub line_change_n: f64,
     /// Stick slope s from B to E, N per sample.
     pub stick_slope_n: f64,
     /// Stick–slip cycles counted.
@@ -190,6 +198,9 @@ struct Accumulator {
     prev: f64,
     prev2: f64,
     rise_run: u32,
+    // the current tooth: samples since the last sudden drop, lowest force since
+    tooth_len: u32,
+    tooth_low: f64,
     cycles: u32,
     // pending dip: (pre-drop level, samples since the drop)
     pending: Option<(f64, u32)>,
@@ -236,6 +247,8 @@ impl Accumulator {
             prev: 0.0,
             prev2: 0.0,
             rise_run: 0,
+            tooth_len: 0,
+            tooth_low: f64::INFINITY,
             cycles: 0,
             pending: None,
             dips: 0,
@@ -304,8 +317,22 @@ pub struct Analysis {
     pub behaviour: Behaviour,
     /// Its confidence, 0–1.
     pub confidence: f64,
+    /// When no test decided (confidence below ½): the two most likely classes, best first;
+    /// the analysis is then reported as `uncertain` ([`Analysis::label`]).
+    pub uncertain: Option<[Behaviour; 2]>,
     /// The features it was decided on.
     pub features: Features,
+}
+
+impl Analysis {
+    /// The label to report: the behaviour, or `uncertain` when the evidence is weak.
+    pub fn label(&self) -> &'static str {
+        if self.uncertain.is_some() {
+            "uncertain"
+        } else {
+            self.behaviour.as_str()
+        }
+    }
 }
 
 /// The analysis as text: baseline and noise, the landmarks (sample, position in nm, force in
@@ -335,12 +362,21 @@ impl std::fmt::Display for Analysis {
                 None => writeln!(f, "  {name:<16} none")?,
             }
         }
-        writeln!(
-            f,
-            "behaviour: {} (confidence {:.2})",
-            self.behaviour.as_str(),
-            self.confidence
-        )?;
+        match self.uncertain {
+            Some([a, b]) => writeln!(
+                f,
+                "behaviour: uncertain, most likely {} or {} (confidence {:.2})",
+                a.as_str(),
+                b.as_str(),
+                self.confidence
+            )?,
+            None => writeln!(
+                f,
+                "behaviour: {} (confidence {:.2})",
+                self.behaviour.as_str(),
+                self.confidence
+            )?,
+        }
         let x = &self.features;
         writeln!(
             f,
@@ -449,7 +485,13 @@ impl OnlineAnalyzer {
             a.inc_s3 += increment * increment * increment;
         }
         // returns to zero
-        let band = self.params.detector.zero_band(sigma);
+        // (sampled, the force comes within a fraction of the mean of zero: the nearest
+        // sample to a return lies up to π·F_r/(2·period) above it)
+        let band = self
+            .params
+            .detector
+            .zero_band(sigma)
+            .max(ZERO_RETURN_FRACTION * a.mean_y.abs());
         if f.abs() > 2.0 * band {
             a.armed = true;
         } else if a.armed && f.abs() <= band {
@@ -489,16 +531,26 @@ impl OnlineAnalyzer {
             }
         }
         if increment <= -drop {
-            if a.rise_run >= 2 {
+            // a tooth: a rise at the stick slope, or a slow net rise over ≥ 3 samples by at
+            // least half the drop, ended by this sudden drop
+            let tooth = a.tooth_len >= 3 && a.prev - a.tooth_low >= -0.5 * increment;
+            if a.rise_run >= 2 || tooth {
                 a.cycles += 1;
-            } else if a.pending.is_none() {
+            }
+            if a.rise_run < 2 && a.pending.is_none() {
                 a.pending = Some((a.prev.max(a.prev2), 1));
             }
             a.rise_run = 0;
-        } else if stick > 0.0 && (increment - stick).abs() <= 0.5 * stick {
-            a.rise_run += 1;
+            a.tooth_len = 0;
+            a.tooth_low = f;
         } else {
-            a.rise_run = 0;
+            a.tooth_len += 1;
+            a.tooth_low = a.tooth_low.min(f);
+            if stick > 0.0 && (increment - stick).abs() <= 0.5 * stick {
+                a.rise_run += 1;
+            } else {
+                a.rise_run = 0;
+            }
         }
         // second peak: a rise by p after a trough p below F_E
         let e = self
@@ -539,6 +591,11 @@ impl OnlineAnalyzer {
             mean_force_n: a.mean_y,
             residual_rms_n: residual,
             slope_n_per_m: if a.m2x > 0.0 { a.cxy / a.m2x } else { 0.0 },
+            line_change_n: if a.m2x > 0.0 {
+                a.cxy / a.m2x * (12.0 * a.m2x / n).sqrt()
+            } else {
+                0.0
+            },
             stick_slope_n: self.detector.stick_slope().unwrap_or(0.0),
             stick_slip_cycles: a.cycles,
             dips: a.dips,
@@ -612,7 +669,10 @@ impl OnlineAnalyzer {
                 }
             }
             // the tip slips off sideways from the sliding level: an abrupt loss after E
-            if d.shearing().is_some() && x.samples > 0 && x.mean_force_n > 0.0 {
+            // ... from a level that held: a force that only fell after E (the far side of a
+            // hump the tip rode over) is one drop, a contact loss
+            let held = x.line_change_n.abs() < LEVEL_CHANGE * x.mean_force_n;
+            if held && d.shearing().is_some() && x.samples > 0 && x.mean_force_n > 0.0 {
                 let ratio = x.force_before_loss_n / x.mean_force_n;
                 if ratio >= ABRUPT_LOSS {
                     return (
@@ -658,20 +718,48 @@ impl OnlineAnalyzer {
             return (Behaviour::Sliding, confidence(flat_margin));
         }
         // nothing passed: the nearest test, below one half
+        self.nearest(&x, flat_margin)[0]
+    }
+
+    /// The tests after E ranked by how near they came to passing (each score ≤ ½), best
+    /// first.
+    fn nearest(&self, x: &Features, flat_margin: f64) -> [(Behaviour, f64); 3] {
         let near = |count: u32, min: u32| 0.5 * f64::from(count.min(min)) / f64::from(min);
-        let candidates = [
+        let mut candidates = [
             (Behaviour::StickSlip, near(x.stick_slip_cycles, MIN_CYCLES)),
-            (Behaviour::Rolling, near(x.dips, MIN_DIPS)),
+            (
+                Behaviour::Rolling,
+                near(x.dips.max(x.zero_returns), MIN_DIPS),
+            ),
             (
                 Behaviour::Sliding,
                 0.5 * (1.0 + flat_margin).clamp(0.0, 1.0),
             ),
         ];
+        candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
         candidates
-            .into_iter()
-            .fold((Behaviour::Sliding, -1.0), |best, c| {
-                if c.1 > best.1 { c } else { best }
-            })
+    }
+
+    /// When no test after E passed (the evidence is weak): the two most likely classes, best
+    /// first; `None` when a test decided.
+    pub fn uncertain(&self) -> Option<[Behaviour; 2]> {
+        let d = &self.detector;
+        if d.contact().is_none() || d.shearing().is_none() || d.contact_loss().is_some() {
+            return None;
+        }
+        let (_, confidence) = self.decide();
+        if confidence >= 0.5 {
+            return None;
+        }
+        let x = self.features();
+        let bound = (FLAT_SIGMAS * d.noise_sigma()).max(FLAT_FRACTION * x.mean_force_n.abs());
+        let flat_margin = if bound > 0.0 {
+            1.0 - x.residual_rms_n / bound
+        } else {
+            1.0
+        };
+        let ranked = self.nearest(&x, flat_margin);
+        Some([ranked[0].0, ranked[1].0])
     }
 
     /// The whole-trace result so far.
@@ -681,6 +769,7 @@ impl OnlineAnalyzer {
             events: self.detector.events(),
             behaviour,
             confidence,
+            uncertain: self.uncertain(),
             features: self.features(),
         }
     }

@@ -22,6 +22,8 @@ pub struct TruthEvents {
 pub struct Confusion {
     /// `counts[truth][predicted]`.
     pub counts: [[u32; 6]; 6],
+    /// `uncertain[truth]`: traces reported as uncertain (counted as wrong).
+    pub uncertain: [u32; 6],
 }
 
 impl Confusion {
@@ -30,9 +32,18 @@ impl Confusion {
         self.counts[truth.index()][predicted.index()] += 1;
     }
 
-    /// Traces of a true class.
+    /// Adds one analysed trace: its behaviour, or the uncertain column.
+    pub fn add_analysis(&mut self, truth: Behaviour, analysis: &crate::Analysis) {
+        if analysis.uncertain.is_some() {
+            self.uncertain[truth.index()] += 1;
+        } else {
+            self.add(truth, analysis.behaviour);
+        }
+    }
+
+    /// Traces of a true class (uncertain ones included).
     pub fn total(&self, truth: Behaviour) -> u32 {
-        self.counts[truth.index()].iter().sum()
+        self.counts[truth.index()].iter().sum::<u32>() + self.uncertain[truth.index()]
     }
 
     /// Fraction of the traces of a true class labelled correctly (`None` without traces).
@@ -50,12 +61,13 @@ impl fmt::Display for Confusion {
         for b in Behaviour::ALL {
             write!(f, "{:>13}", b.as_str())?;
         }
-        writeln!(f, "{:>10}", "accuracy")?;
+        writeln!(f, "{:>13}{:>10}", "uncertain", "accuracy")?;
         for (b, row) in Behaviour::ALL.iter().zip(self.counts) {
             write!(f, "{:>14}", b.as_str())?;
             for c in row {
                 write!(f, "{c:>13}")?;
             }
+            write!(f, "{:>13}", self.uncertain[b.index()])?;
             match self.accuracy(*b) {
                 Some(a) => writeln!(f, "{:>9.1}%", 100.0 * a)?,
                 None => writeln!(f, "{:>10}", "-")?,

@@ -456,6 +456,13 @@ impl OnlineDetector {
             };
             f - self.base_mean
         };
+        // the ramp starts after the last clearly tensile sample (a snap-in dip is not fitted
+        // as part of the rise; the snap-in test looks at it)
+        let sigma = self.noise_sigma();
+        let first = (first..k)
+            .rev()
+            .find(|&i| d(i) < -3.0 * sigma.max(1e-3 * self.params.contact_threshold))
+            .map_or(first, |i| i + 1);
         let sse = |j: usize| {
             let (mut num, mut den, mut before) = (0.0, 0.0, 0.0);
             for i in first..=k {
@@ -481,7 +488,6 @@ impl OnlineDetector {
             if j <= k { sse(j) } else { f64::INFINITY }
         });
         let best = fits.iter().copied().fold(f64::INFINITY, f64::min);
-        let sigma = self.noise_sigma();
         let j = (first..=k)
             .rev()
             .find(|&j| fits[j - first] <= best + ONSET_SSE_SIGMAS * sigma * sigma)

@@ -37,8 +37,18 @@ fn main() {
         };
         let a = nanopush_analysis::analyze(&trace.stage_y_m, &trace.force_measured_n, params)
             .expect("a valid trace");
+        if std::env::var("DUMP")
+            .ok()
+            .and_then(|v| v.parse::<usize>().ok())
+            == Some(i)
+        {
+            let c = record.events.contact.unwrap_or(0);
+            for k in c.saturating_sub(20)..(c + 8).min(trace.force_measured_n.len()) {
+                println!("{k} {:.2}", trace.force_measured_n[k] * 1e9);
+            }
+        }
         let truth = Behaviour::from_label(&record.label).expect("label");
-        confusion.add(truth, a.behaviour);
+        confusion.add_analysis(truth, &a);
         errors.add(&record.events, &a.events);
         if verbose
             && (truth != a.behaviour

@@ -179,6 +179,8 @@ pub struct SetReport {
     pub labels: [&'static str; 6],
     /// `confusion[truth][predicted]`.
     pub confusion: [[u32; 6]; 6],
+    /// `uncertain[truth]`: traces reported as uncertain (wrong).
+    pub uncertain: [u32; 6],
     /// Per label.
     pub accuracy: std::collections::BTreeMap<&'static str, ClassScore>,
     /// Landmark errors.
@@ -201,6 +203,7 @@ impl SetScore {
             traces: self.traces,
             labels: Behaviour::ALL.map(Behaviour::as_str),
             confusion: self.confusion.counts,
+            uncertain: self.confusion.uncertain,
             accuracy: self
                 .accuracy()
                 .into_iter()
@@ -270,7 +273,7 @@ pub fn evaluate(dir: &Path, detector: DetectorParams) -> Result<SetScore, Folder
             particle_radius: record.particle_radius_m,
         };
         let a = analyze_file(&trace_path, &trace, params)?;
-        score.confusion.add(truth, a.behaviour);
+        score.confusion.add_analysis(truth, &a);
         score.events.add(&record.events, &a.events);
     }
     Ok(score)

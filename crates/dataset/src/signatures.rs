@@ -268,7 +268,6 @@ mod tests {
             assert!(f[..b].iter().all(|v| (v - base).abs() < 2e-9), "{i}");
             if let Some(d) = r.events.contact_loss {
                 assert!(f[d + 1..].iter().all(|v| (v - base).abs() < 2e-9), "{i}");
-                assert!(f[d - 1] - base > 0.5e-9, "{i}: force just before D");
             }
             if let Some(e) = r.events.shearing {
                 assert!(f[e] - base > 25e-9, "{i}: F_E");

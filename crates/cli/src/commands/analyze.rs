@@ -109,7 +109,8 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
     if args.json {
         let out = json!({
             "units": "SI: m, N, s",
-            "behaviour": a.behaviour.as_str(),
+            "behaviour": a.label(),
+            "uncertain_between": a.uncertain.map(|c| c.map(Behaviour::as_str)),
             "confidence": a.confidence,
             "events": {
                 "contact": e.contact,
@@ -124,6 +125,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
             "sample_interval_s": trace.sample_interval_s,
             "baseline_n": e.baseline_n,
             "noise_sigma_n": e.noise_sigma_n,
+            "force_noise_n": e.noise_sigma_n,
             "features": a.features,
             "friction": friction,
         });
@@ -138,7 +140,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
         let figure = nanopush_plot::TraceFigure {
             title: format!(
                 "Force-trace analysis: {} (confidence {:.2})",
-                a.behaviour.as_str(),
+                a.label(),
                 a.confidence
             ),
             position_m: &trace.position_m,
