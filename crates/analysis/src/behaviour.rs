@@ -64,6 +64,13 @@ const RECENT: usize = 16;
 /// Rotation by an abrupt loss: the least-squares line after E changes by less than this
 /// fraction of F̄ over the segment (the sliding level held before the loss).
 const LEVEL_CHANGE: f64 = 0.5;
+/// Stick–slip: the skewness is at least this: a sustained saw-tooth of teeth of n samples has
+/// −(n − 2)/√(n − 1) (−5.7 at 36 samples); a few isolated drops in a long plateau go far
+/// below.
+const SAWTOOTH_SKEW_MIN: f64 = -7.0;
+/// Stick–slip: a tooth lasts at most this many samples (isolated drops in a long plateau are
+/// not a saw-tooth).
+const MAX_TOOTH: u32 = 40;
 /// Rolling: a return to zero comes within max(F_zero, this fraction of F̄) of zero.
 const ZERO_RETURN_FRACTION: f64 = 0.25;
 /// Stick–slip: the skewness of the force increments after E is at most this (slow rise,
@@ -149,6 +156,11 @@ pub struct Features {
     pub residual_rms_n: f64,
     /// Slope of the least-squares line F(y), N/m.
     pub slope_n_per_m: f64,
+    /// Samples since the last sudden drop or re-stick rise increment (the plateau the push
+    /// settled into).
+    pub plateau_samples: u64,
+    /// RMS residual of the least-squares line over those samples, N.
+    pub plateau_residual_n: f64,
     /// Change of that line over the segment, slope × √12·SD(y) (the span of a uniform
     /// travel), N.
     pub line_change_n: f64,
@@ -156,6 +168,9 @@ pub struct Features {
     pub stick_slope_n: f64,
     /// Stick–slip cycles counted.
     pub stick_slip_cycles: u32,
+    /// Stick–slip cycles in the second half of the segment (counted up to 3: the saw-tooth
+    /// goes on to the end, as a sustained stick–slip does).
+    pub late_cycles: u32,
     /// Rolling dips counted.
     pub dips: u32,
     /// Mean stage travel between dips (the rolling period), m; 0 with fewer than two dips.
@@ -186,6 +201,41 @@ pub struct Features {
     pub force_before_loss_n: f64,
 }
 
+/// A running least-squares line F(y) (Welford sums).
+#[derive(Debug, Clone, Copy, Default)]
+struct LineFit {
+    n: u64,
+    mean_x: f64,
+    mean_y: f64,
+    m2x: f64,
+    m2y: f64,
+    cxy: f64,
+}
+
+impl LineFit {
+    fn add(&mut self, y: f64, f: f64) {
+        self.n += 1;
+        let n = self.n as f64;
+        let dx = y - self.mean_x;
+        let dy = f - self.mean_y;
+        self.mean_x += dx / n;
+        self.mean_y += dy / n;
+        self.m2x += dx * (y - self.mean_x);
+        self.m2y += dy * (f - self.mean_y);
+        self.cxy += dx * (f - self.mean_y);
+    }
+
+    /// RMS residual about the line, N.
+    fn residual(&self) -> f64 {
+        let n = self.n.max(1) as f64;
+        if self.m2x > 0.0 {
+            ((self.m2y - self.cxy * self.cxy / self.m2x).max(0.0) / n).sqrt()
+        } else {
+            (self.m2y.max(0.0) / n).sqrt()
+        }
+    }
+}
+
 /// Online feature state (all fixed-size).
 #[derive(Debug, Clone, Copy)]
 struct Accumulator {
@@ -198,9 +248,13 @@ struct Accumulator {
     prev: f64,
     prev2: f64,
     rise_run: u32,
+    // the line since the last sudden drop or re-stick rise (the plateau the push settled into)
+    tail: LineFit,
     // the current tooth: samples since the last sudden drop, lowest force since
     tooth_len: u32,
     tooth_low: f64,
+    // the segment sample of each of the last three teeth
+    teeth_at: [u64; 3],
     cycles: u32,
     // pending dip: (pre-drop level, samples since the drop)
     pending: Option<(f64, u32)>,
@@ -247,8 +301,10 @@ impl Accumulator {
             prev: 0.0,
             prev2: 0.0,
             rise_run: 0,
+            tail: LineFit::default(),
             tooth_len: 0,
             tooth_low: f64::INFINITY,
+            teeth_at: [0; 3],
             cycles: 0,
             pending: None,
             dips: 0,
@@ -474,6 +530,7 @@ impl OnlineAnalyzer {
         a.m2x += dx * (y - a.mean_x);
         a.m2y += dy * (f - a.mean_y);
         a.cxy += dx * (f - a.mean_y);
+        a.tail.add(y, f);
         let stick = self.detector.stick_slope().unwrap_or(0.0);
         let drop = (DROP_SIGMAS * sigma).max(DROP_FRACTION * a.mean_y.abs());
         let tolerance = (FLAT_SIGMAS * sigma).max(FLAT_FRACTION * a.mean_y.abs());
@@ -533,8 +590,10 @@ impl OnlineAnalyzer {
         if increment <= -drop {
             // a tooth: a rise at the stick slope, or a slow net rise over ≥ 3 samples by at
             // least half the drop, ended by this sudden drop
-            let tooth = a.tooth_len >= 3 && a.prev - a.tooth_low >= -0.5 * increment;
+            let tooth =
+                (3..=MAX_TOOTH).contains(&a.tooth_len) && a.prev - a.tooth_low >= -0.5 * increment;
             if a.rise_run >= 2 || tooth {
+                a.teeth_at[(a.cycles % 3) as usize] = a.n;
                 a.cycles += 1;
             }
             if a.rise_run < 2 && a.pending.is_none() {
@@ -543,11 +602,14 @@ impl OnlineAnalyzer {
             a.rise_run = 0;
             a.tooth_len = 0;
             a.tooth_low = f;
+            a.tail = LineFit::default();
         } else {
             a.tooth_len += 1;
             a.tooth_low = a.tooth_low.min(f);
             if stick > 0.0 && (increment - stick).abs() <= 0.5 * stick {
                 a.rise_run += 1;
+                // a re-stick rise is no part of the plateau
+                a.tail = LineFit::default();
             } else {
                 a.rise_run = 0;
             }
@@ -591,6 +653,8 @@ impl OnlineAnalyzer {
             mean_force_n: a.mean_y,
             residual_rms_n: residual,
             slope_n_per_m: if a.m2x > 0.0 { a.cxy / a.m2x } else { 0.0 },
+            plateau_samples: a.tail.n,
+            plateau_residual_n: a.tail.residual(),
             line_change_n: if a.m2x > 0.0 {
                 a.cxy / a.m2x * (12.0 * a.m2x / n).sqrt()
             } else {
@@ -598,6 +662,12 @@ impl OnlineAnalyzer {
             },
             stick_slope_n: self.detector.stick_slope().unwrap_or(0.0),
             stick_slip_cycles: a.cycles,
+            late_cycles: a
+                .teeth_at
+                .iter()
+                .take(a.cycles.min(3) as usize)
+                .filter(|&&t| 2 * t >= a.n)
+                .count() as u32,
             dips: a.dips,
             dip_period_m: if a.dips >= 2 {
                 a.travel_between_dips / f64::from(a.dips - 1)
@@ -695,11 +765,19 @@ impl OnlineAnalyzer {
             };
             return (Behaviour::NoMotion, confidence(m));
         }
+        // a saw-tooth whose drops seldom reach zero (fewer returns than half its teeth)
+        let sawtooth = (SAWTOOTH_SKEW_MIN..=SAWTOOTH_SKEW).contains(&x.increment_skewness)
+            && x.late_cycles >= MIN_CYCLES;
+        if x.stick_slip_cycles >= MIN_CYCLES && sawtooth && 2 * x.zero_returns < x.stick_slip_cycles
+        {
+            let m = f64::from(x.stick_slip_cycles - MIN_CYCLES + 1) / f64::from(MIN_CYCLES);
+            return (Behaviour::StickSlip, confidence(m));
+        }
         if x.zero_returns >= MIN_DIPS && x.zero_return_cv <= MAX_TOUCH_CV {
             let m = f64::from(x.zero_returns - MIN_DIPS + 1) / f64::from(MIN_DIPS);
             return (Behaviour::Rolling, confidence(m));
         }
-        if x.stick_slip_cycles >= MIN_CYCLES && x.increment_skewness <= SAWTOOTH_SKEW {
+        if x.stick_slip_cycles >= MIN_CYCLES && sawtooth {
             let m = f64::from(x.stick_slip_cycles - MIN_CYCLES + 1) / f64::from(MIN_CYCLES);
             return (Behaviour::StickSlip, confidence(m));
         }
@@ -717,6 +795,13 @@ impl OnlineAnalyzer {
         if flat_margin >= 0.0 {
             return (Behaviour::Sliding, confidence(flat_margin));
         }
+        // a linear plateau over the second half at least, after transients (early slips)
+        if 2 * x.plateau_samples >= x.samples && bound > 0.0 {
+            let margin = 1.0 - x.plateau_residual_n / bound;
+            if margin >= 0.0 {
+                return (Behaviour::Sliding, confidence(margin));
+            }
+        }
         // nothing passed: the nearest test, below one half
         self.nearest(&x, flat_margin)[0]
     }
@@ -726,7 +811,7 @@ impl OnlineAnalyzer {
     fn nearest(&self, x: &Features, flat_margin: f64) -> [(Behaviour, f64); 3] {
         let near = |count: u32, min: u32| 0.5 * f64::from(count.min(min)) / f64::from(min);
         let mut candidates = [
-            (Behaviour::StickSlip, near(x.stick_slip_cycles, MIN_CYCLES)),
+            (Behaviour::StickSlip, near(x.late_cycles, MIN_CYCLES)),
             (
                 Behaviour::Rolling,
                 near(x.dips.max(x.zero_returns), MIN_DIPS),
