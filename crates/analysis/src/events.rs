@@ -768,6 +768,94 @@ mod tests {
         assert!((208..=210).contains(&d), "{d}");
     }
 
+    /// White Gaussian noise from a fixed Pcg64 stream.
+    fn noise(seed: u64, n: usize, sigma: f64) -> Vec<f64> {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let normal = Normal::new(0.0, sigma).unwrap();
+        (0..n).map(|_| normal.sample(&mut rng)).collect()
+    }
+
+    /// σ_F from the first differences is robust: a baseline that drifts by 20 nN over the
+    /// free part and carries two 30 nN spikes still gives σ_F within 10 % of the true 1 nN
+    /// (a plain standard deviation of the values would be ~6 nN).
+    #[test]
+    fn noise_estimate_ignores_drift_and_spikes() {
+        let n = 400;
+        let mut f = noise(3, n, 1e-9);
+        for (k, v) in f.iter_mut().enumerate() {
+            *v += 20e-9 * k as f64 / n as f64;
+        }
+        f[100] += 30e-9;
+        f[250] -= 30e-9;
+        let mut det = OnlineDetector::new(DetectorParams::new(1e6, 5).unwrap());
+        for (k, &v) in f.iter().enumerate() {
+            det.push(k as f64 * 1e-9, v);
+        }
+        let sigma = det.noise_sigma();
+        assert!((sigma - 1e-9).abs() < 0.1e-9, "{sigma:e}");
+    }
+
+    /// With 1.5 nN of white noise (F_th = 3 nN is only 2σ_F) no free sample of 200 traces of
+    /// 300 samples makes a contact, and a −3 nN excursion is no snap-in; a ramp of 1 nN per
+    /// sample from index 300 is found never more than 2 samples early, and within 2 samples in
+    /// ≥ 75 % of the traces.
+    #[test]
+    fn noise_excursions_are_not_contacts() {
+        let sigma = 1.5e-9;
+        let (mut late, mut spurious) = (0, 0);
+        for seed in 0..200 {
+            let mut f = noise(seed, 400, sigma);
+            f[150] -= 3e-9;
+            for (k, v) in f.iter_mut().enumerate().skip(300) {
+                *v += 1e-9 * (k - 299) as f64;
+            }
+            let y: Vec<f64> = (0..400).map(|k| k as f64 * 1e-9).collect();
+            let e = detect_events(&y, &f, params());
+            let b = e.contact.expect("the ramp is a contact").index;
+            assert!(
+                b >= 298,
+                "seed {seed}: contact at {b}, the ramp starts at 300"
+            );
+            if b < 300 {
+                spurious += 1;
+            }
+            if b > 302 {
+                late += 1;
+            }
+        }
+        // (the onset of a 1 nN-per-sample ramp in 1.5 nN of noise is uncertain by about a
+        // sample; measured: 3 of 200 one or two samples early)
+        assert!(spurious <= 6, "{spurious} of 200 one or two samples early");
+        // (the onset fit prefers the later of equally good onsets; measured: 32 of 200)
+        assert!(late <= 50, "{late} of 200 more than 2 samples late");
+    }
+
+    /// A snap-in is the contact only when it is significant: three samples 10 nN below the
+    /// baseline before the rise are (σ_F = 1 nN), one sample 2 nN below is not.
+    #[test]
+    fn only_a_significant_snap_in_is_the_contact() {
+        let y: Vec<f64> = (0..200).map(|k| k as f64 * 1e-9).collect();
+        let base = noise(11, 200, 1e-9);
+        let rise = |f: &mut Vec<f64>| {
+            for (k, v) in f.iter_mut().enumerate().skip(100) {
+                *v += 5e-9 * (k - 99) as f64;
+            }
+        };
+        let mut f = base.clone();
+        for v in &mut f[97..100] {
+            *v -= 10e-9;
+        }
+        rise(&mut f);
+        assert_eq!(detect_events(&y, &f, params()).contact.unwrap().index, 97);
+        let mut f = base;
+        f[99] -= 2e-9;
+        rise(&mut f);
+        let b = detect_events(&y, &f, params()).contact.unwrap().index;
+        assert!((99..=101).contains(&b), "{b}");
+    }
+
     #[test]
     fn bad_parameters_are_named() {
         let e = DetectorParams::new(-1.0, 5).unwrap_err();

@@ -36,4 +36,4 @@ pub use events::{
     Detection, DetectorParams, EventKind, Events, Landmark, OnlineDetector, detect_events,
 };
 pub use predict::{ParticleEstimate, Predictor};
-pub use validate::{MAX_BACKTRACK, TraceError, check_trace, min_samples};
+pub use validate::{MAX_BACKTRACK, TraceError, check_trace, min_samples, push_segment};

@@ -26,6 +26,38 @@ pub fn min_samples(params: &DetectorParams) -> usize {
     HISTORY + CONFIRM_SAMPLES.max(params.loss_samples as usize)
 }
 
+/// The samples of the push when the trace also holds a retrace (the stage coming back, as an
+/// instrument's trace-and-retrace export has it): the samples up to the largest position when
+/// after it the position only comes back (each sample within [`MAX_BACKTRACK`] of the travel
+/// above the lowest before it) and ends more than that below the maximum; else all samples.
+/// A trace whose position never advances, or that goes back and forth, is left whole for
+/// [`check_trace`] to refuse.
+pub fn push_segment(positions_m: &[f64]) -> usize {
+    let n = positions_m.len();
+    let Some((top, &max)) = positions_m
+        .iter()
+        .enumerate()
+        .filter(|(_, y)| y.is_finite())
+        .max_by(|a, b| a.1.total_cmp(b.1))
+    else {
+        return n;
+    };
+    let travel = max - positions_m[0];
+    let jitter = MAX_BACKTRACK * travel;
+    let rest = &positions_m[top + 1..];
+    if !(travel > 0.0) || rest.is_empty() || max - rest[rest.len() - 1] <= jitter {
+        return n;
+    }
+    let mut low = max;
+    for &y in rest {
+        if !(y <= low + jitter) {
+            return n;
+        }
+        low = low.min(y);
+    }
+    top + 1
+}
+
 /// Why a trace cannot be analysed. Sample indices are 0-based.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -198,6 +230,25 @@ pub fn check_trace(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A trace then its retrace keeps the trace (to the turning point); rows out of order, a
+    /// falling axis or a trace that only pauses stay whole.
+    #[test]
+    fn the_retrace_is_left_out() {
+        let up: Vec<f64> = (0..100).map(|i| f64::from(i) * 1e-9).collect();
+        let mut both = up.clone();
+        both.extend((0..99).rev().map(|i| f64::from(i) * 1e-9));
+        assert_eq!(push_segment(&both), 100);
+        assert_eq!(push_segment(&up), 100);
+        let mut shuffled = up.clone();
+        shuffled[60] = 10e-9;
+        assert_eq!(push_segment(&shuffled), 100);
+        let down: Vec<f64> = up.iter().map(|y| -y).collect();
+        assert_eq!(push_segment(&down), 100);
+        let mut back_and_forth = both.clone();
+        back_and_forth.extend(up.iter().map(|y| y * 0.5));
+        assert_eq!(push_segment(&back_and_forth), back_and_forth.len());
+    }
 
     fn params() -> DetectorParams {
         DetectorParams::new(3e-9, 5).unwrap()

@@ -53,3 +53,59 @@ fn four_hundred_signature_traces_meet_the_targets() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// An instrument's CSV shape: comment lines, units in the header names, a non-uniform axis and
+/// a retrace after the push. A signature trace written that way is analysed like its set
+/// folder (the push segment only: the retrace is left out), and a unit the tables lack is
+/// refused naming line 1 and the column.
+#[test]
+fn an_instrument_csv_with_a_retrace_is_analysed() {
+    let (record, t) = nanopush_dataset::signatures::generate(
+        nanopush_dataset::signatures::trace_seed(2, 0),
+        0,
+        (1e-9, 1e-9),
+    );
+    assert_eq!(record.label, "sliding");
+    let mut text = String::from("# exported by an AFM\n# trace then retrace\n");
+    text.push_str("z (nm),deflection force [nN],time (ms)\n");
+    let n = t.stage_y_m.len();
+    let t_end = t.t_s[n - 1];
+    let mut rows: Vec<(f64, f64, f64)> = (0..n)
+        .map(|k| (t.stage_y_m[k], t.force_measured_n[k], t.t_s[k]))
+        .collect();
+    // the retrace: back over the same positions with the tip off the particle
+    rows.extend((0..n - 1).rev().enumerate().map(|(j, k)| {
+        (
+            t.stage_y_m[k],
+            t.force_measured_n[0],
+            t_end + (j + 1) as f64 * 1e-3,
+        )
+    }));
+    for (k, (y, f, s)) in rows.iter().enumerate() {
+        if k == 40 {
+            text.push_str("# marker\n");
+        }
+        text.push_str(&format!("{},{},{}\n", y * 1e9, f * 1e9, s * 1e3));
+    }
+    let dir = std::env::temp_dir().join(format!("nanopush-instrument-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("export.csv");
+    std::fs::write(&path, &text).unwrap();
+    let p = path.to_str().unwrap();
+    let v = json(&["analyze", p, "--columns", "0,1,2", "--json"]);
+    assert_eq!(v["behaviour"], "sliding", "{v}");
+    assert_eq!(v["samples_analysed"], n);
+    let b = v["events"]["contact"]["index"].as_u64().unwrap() as usize;
+    let truth = record.events.contact.unwrap();
+    assert!(b + 2 >= truth && b <= truth + 2, "B {b}, truth {truth}");
+    let sigma = v["force_noise_n"].as_f64().unwrap();
+    // (σ_F from the free part only, 40–150 samples here, whose last differences may reach into
+    // the snap-in: measured 1.38 nN for the drawn 1 nN)
+    assert!((sigma - 1e-9).abs() < 0.5e-9, "{sigma:e}");
+    std::fs::write(&path, "pos (nm),force (V)\n1,2\n").unwrap();
+    let out = nanopush(&["analyze", p, "--columns", "0,1"]);
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("line 1, column 2 (`force (V)`)"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -142,14 +142,21 @@ pub fn read_spec(dir: &Path) -> Result<Option<DatasetSpec>, FolderError> {
     )?))
 }
 
-/// The analysis of `trace`, read from `path`; a refused trace names the file line of the
-/// sample at fault.
+/// The analysis of `trace`, read from `path`: its push segment (a retrace after the turning
+/// point left out, [`nanopush_analysis::push_segment`]); a refused trace names the file line of
+/// the sample at fault.
 pub fn analyze_file(
     path: &Path,
     trace: &ForceTrace,
     params: ClassifierParams,
 ) -> Result<Analysis, FolderError> {
-    analyze(&trace.position_m, &trace.force_n, params).map_err(|source| FolderError::Analysis {
+    let n = nanopush_analysis::push_segment(&trace.position_m).min(trace.force_n.len());
+    let (y, f) = if n < trace.position_m.len() {
+        (&trace.position_m[..n], &trace.force_n[..n])
+    } else {
+        (&trace.position_m[..], &trace.force_n[..])
+    };
+    analyze(y, f, params).map_err(|source| FolderError::Analysis {
         path: path.to_owned(),
         line: source.sample().and_then(|k| trace.lines.get(k)).copied(),
         source,

@@ -121,6 +121,26 @@ pub enum ForceTraceError {
         /// The name given.
         entry: String,
     },
+    /// A header name carrying a unit (`force (V)`, `pos [mm]`) that is not in the allowed list,
+    /// with no unit flag to override it.
+    #[error(
+        "{}: line 1, column {column} (`{name}`): unit `{unit}` from the header is not allowed; allowed: {} (or give `--{key}`)",
+        .path.display(), .allowed.join(", ")
+    )]
+    HeaderUnit {
+        /// The file.
+        path: PathBuf,
+        /// 1-based column.
+        column: usize,
+        /// The header name.
+        name: String,
+        /// The unit found in it.
+        unit: String,
+        /// The flag that sets it (`position-unit`, ...).
+        key: String,
+        /// The allowed units.
+        allowed: Vec<String>,
+    },
     /// A unit not in the allowed list.
     #[error("`--{key}` = `{value}`: unknown unit; allowed: {}", .allowed.join(", "))]
     UnknownUnit {
@@ -149,6 +169,53 @@ pub fn unit_factor(
             value: value.to_owned(),
             allowed: allowed.iter().map(|(u, _)| (*u).to_owned()).collect(),
         })
+}
+
+/// The unit a header name carries: the text in the last `(...)` or `[...]` (`force (nN)`,
+/// `pos [um]`), or after the last `_` when that is one of `allowed` (`force_nN`, `z_nm`).
+pub fn header_unit<'a>(name: &'a str, allowed: &[(&str, f64)]) -> Option<&'a str> {
+    let name = name.trim();
+    for (open, close) in [('(', ')'), ('[', ']')] {
+        if let Some(inner) = name.strip_suffix(close)
+            && let Some(k) = inner.rfind(open)
+        {
+            return Some(inner[k + 1..].trim());
+        }
+    }
+    let (_, tail) = name.rsplit_once('_')?;
+    allowed.iter().any(|(u, _)| *u == tail).then_some(tail)
+}
+
+/// The SI factor of one column: the flag's when given, else the header's unit
+/// ([`header_unit`], which must be in `allowed`), else 1 (SI).
+fn column_scale(
+    path: &Path,
+    flag: Option<f64>,
+    header: Option<(&str, usize)>,
+    key: &str,
+    allowed: &[(&str, f64)],
+) -> Result<f64, ForceTraceError> {
+    if let Some(f) = flag {
+        return Ok(f);
+    }
+    let Some((name, file_column)) = header else {
+        return Ok(1.0);
+    };
+    match header_unit(name, allowed) {
+        None => Ok(1.0),
+        Some(unit) => allowed
+            .iter()
+            .find(|(u, _)| *u == unit)
+            .map(|(_, f)| *f)
+            .ok_or_else(|| ForceTraceError::HeaderUnit {
+                path: path.to_owned(),
+                column: file_column + 1,
+                name: name.to_owned(),
+                unit: unit.to_owned(),
+                key: key.to_owned(),
+                allowed: allowed.iter().map(|(u, _)| (*u).to_owned()).collect(),
+            }),
+    }
 }
 
 fn column(table: &Table, name: &str) -> Vec<f64> {
@@ -215,11 +282,13 @@ impl ForceTrace {
 
     /// Reads a generic delimited trace: `columns` is `POS,FORCE[,TIME]`, each a header name
     /// (when the file has a header) or a 0-based column number; `scale` the SI factors of
-    /// position, force and time (see [`unit_factor`]). A time column must increase.
+    /// position, force and time (see [`unit_factor`]), each `None` to take the unit from the
+    /// header name ([`header_unit`]: `force (nN)`, `pos [um]`, `t_ms`; SI without one). A time
+    /// column must increase.
     pub fn read_columns(
         path: impl AsRef<Path>,
         columns: &[String],
-        scale: (f64, f64, f64),
+        scale: (Option<f64>, Option<f64>, Option<f64>),
     ) -> Result<Self, ForceTraceError> {
         let path = path.as_ref();
         let given = columns.join(",");
@@ -309,7 +378,15 @@ impl ForceTrace {
                 (table, picked)
             }
         };
-        let (sy, sf, st) = scale;
+        let named = |k: usize| {
+            header
+                .as_ref()
+                .and(picked.get(k))
+                .map(|(n, c)| (n.as_str(), *c))
+        };
+        let sy = column_scale(path, scale.0, named(0), "position-unit", POSITION_UNITS)?;
+        let sf = column_scale(path, scale.1, named(1), "force-unit", FORCE_UNITS)?;
+        let st = column_scale(path, scale.2, named(2), "time-unit", TIME_UNITS)?;
         let scaled = |name: &str, s: f64| -> Vec<f64> {
             column(&table, name).into_iter().map(|v| v * s).collect()
         };
@@ -348,9 +425,12 @@ mod tests {
     fn header_names_scale_to_si() {
         let dir = tempfile::tempdir().expect("tempdir");
         let path = file(&dir, "t.csv", "time,force,pos\n0,2,10\n2,4,30\n4,8,50\n");
-        let t =
-            ForceTrace::read_columns(&path, &cols(&["pos", "force", "time"]), (1e-9, 1e-9, 1e-3))
-                .expect("a valid trace");
+        let t = ForceTrace::read_columns(
+            &path,
+            &cols(&["pos", "force", "time"]),
+            (Some(1e-9), Some(1e-9), Some(1e-3)),
+        )
+        .expect("a valid trace");
         assert_eq!(t.position_m, vec![10.0 * 1e-9, 30.0 * 1e-9, 50.0 * 1e-9]);
         assert_eq!(t.force_n, vec![2.0 * 1e-9, 4.0 * 1e-9, 8.0 * 1e-9]);
         assert_eq!(t.time_s, Some(vec![0.0, 2.0 * 1e-3, 4.0 * 1e-3]));
@@ -363,36 +443,65 @@ mod tests {
     fn headerless_numbers_and_time_errors() {
         let dir = tempfile::tempdir().expect("tempdir");
         let path = file(&dir, "h.csv", "1,5,0\n2,6,1\n3,7,1\n");
-        let e = ForceTrace::read_columns(&path, &cols(&["0", "1", "2"]), (1.0, 1.0, 1.0))
+        let e = ForceTrace::read_columns(&path, &cols(&["0", "1", "2"]), (None, None, None))
             .expect_err("time does not increase")
             .to_string();
         assert!(
             e.contains("line 3, column 3 (`column_3`): time must increase"),
             "{e}"
         );
-        let t = ForceTrace::read_columns(&path, &cols(&["1", "0"]), (1.0, 1.0, 1.0))
+        let t = ForceTrace::read_columns(&path, &cols(&["1", "0"]), (None, None, None))
             .expect("no time column");
         assert_eq!(
             (t.position_m, t.force_n),
             (vec![5.0, 6.0, 7.0], vec![1.0, 2.0, 3.0])
         );
         assert_eq!(t.sample_interval_s, None);
-        let e = ForceTrace::read_columns(&path, &cols(&["pos", "1"]), (1.0, 1.0, 1.0))
+        let e = ForceTrace::read_columns(&path, &cols(&["pos", "1"]), (None, None, None))
             .expect_err("names need a header");
         assert!(
             matches!(e, ForceTraceError::NameWithoutHeader { .. }),
             "{e}"
         );
-        let e = ForceTrace::read_columns(&path, &cols(&["0", "3"]), (1.0, 1.0, 1.0))
+        let e = ForceTrace::read_columns(&path, &cols(&["0", "3"]), (None, None, None))
             .expect_err("no column 3")
             .to_string();
         assert!(e.contains("has 3 columns (0 to 2)"), "{e}");
-        let e = ForceTrace::read_columns(&path, &cols(&["1", "1"]), (1.0, 1.0, 1.0))
+        let e = ForceTrace::read_columns(&path, &cols(&["1", "1"]), (None, None, None))
             .expect_err("one column twice");
         assert!(
             matches!(e, ForceTraceError::ColumnTwice { column: 1, .. }),
             "{e}"
         );
+    }
+
+    /// Units come from the header names when no flag is given (`(nm)`, `[nN]`, `_ms`); a
+    /// flag overrides the header; a unit outside the table is refused naming line 1 and the
+    /// column; comment lines are skipped.
+    #[test]
+    fn header_units_scale_to_si() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let text = "# instrument export\npos (nm),force [nN],t_ms\n10,2,0\n# marker\n20,4,5\n";
+        let path = file(&dir, "u.csv", text);
+        let t = ForceTrace::read_columns(&path, &cols(&["0", "1", "2"]), (None, None, None))
+            .expect("header units");
+        assert_eq!(t.position_m, vec![10.0 * 1e-9, 20.0 * 1e-9]);
+        assert_eq!(t.force_n, vec![2.0 * 1e-9, 4.0 * 1e-9]);
+        assert_eq!(t.time_s, Some(vec![0.0, 5.0 * 1e-3]));
+        assert_eq!(t.lines, vec![3, 5]);
+        let t = ForceTrace::read_columns(&path, &cols(&["0", "1"]), (Some(1e-6), None, None))
+            .expect("a flag overrides");
+        assert_eq!(t.position_m[0], 10.0 * 1e-6);
+        let path = file(&dir, "v.csv", "pos (nm),force (V)\n1,2\n2,3\n");
+        let e = ForceTrace::read_columns(&path, &cols(&["0", "1"]), (None, None, None))
+            .expect_err("volts are no force")
+            .to_string();
+        assert!(
+            e.contains("line 1, column 2 (`force (V)`): unit `V`") && e.contains("--force-unit"),
+            "{e}"
+        );
+        assert_eq!(header_unit("z_nm", POSITION_UNITS), Some("nm"));
+        assert_eq!(header_unit("stage_y", POSITION_UNITS), None);
     }
 
     #[test]

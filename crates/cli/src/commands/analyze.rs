@@ -37,15 +37,16 @@ pub struct AnalyzeArgs {
     /// trace.csv.
     #[arg(long, value_delimiter = ',', value_name = "POS,FORCE[,TIME]")]
     pub columns: Option<Vec<String>>,
-    /// Unit of the position column of a generic CSV: m, um or nm.
-    #[arg(long, default_value = "m")]
-    pub position_unit: String,
-    /// Unit of the force column of a generic CSV: N, uN or nN.
-    #[arg(long, default_value = "N")]
-    pub force_unit: String,
-    /// Unit of the time column of a generic CSV: s or ms.
-    #[arg(long, default_value = "s")]
-    pub time_unit: String,
+    /// Unit of the position column of a generic CSV: m, um or nm (default: the header's, as in
+    /// `pos (nm)`, `pos [um]` or `pos_nm`; else m).
+    #[arg(long)]
+    pub position_unit: Option<String>,
+    /// Unit of the force column of a generic CSV: N, uN or nN (default: the header's; else N).
+    #[arg(long)]
+    pub force_unit: Option<String>,
+    /// Unit of the time column of a generic CSV: s or ms (default: the header's; else s).
+    #[arg(long)]
+    pub time_unit: Option<String>,
     /// Contact threshold F_th, N (MODEL.md §12.1).
     #[arg(long, default_value_t = 3e-9)]
     pub contact_threshold: f64,
@@ -78,10 +79,16 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
     let Some(path) = &args.trace else {
         bail!("give a TRACE.csv or `--evaluate DIR`");
     };
+    let unit = |key, value: &Option<String>, allowed| {
+        value
+            .as_deref()
+            .map(|v| unit_factor(key, v, allowed))
+            .transpose()
+    };
     let scale = (
-        unit_factor("position-unit", &args.position_unit, POSITION_UNITS)?,
-        unit_factor("force-unit", &args.force_unit, FORCE_UNITS)?,
-        unit_factor("time-unit", &args.time_unit, TIME_UNITS)?,
+        unit("position-unit", &args.position_unit, POSITION_UNITS)?,
+        unit("force-unit", &args.force_unit, FORCE_UNITS)?,
+        unit("time-unit", &args.time_unit, TIME_UNITS)?,
     );
     let trace = match &args.columns {
         Some(columns) => ForceTrace::read_columns(path, columns, scale)?,
@@ -123,6 +130,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
                 "contact_loss": args.loss_samples - 1,
             },
             "sample_interval_s": trace.sample_interval_s,
+            "samples_analysed": nanopush_analysis::push_segment(&trace.position_m),
             "baseline_n": e.baseline_n,
             "noise_sigma_n": e.noise_sigma_n,
             "force_noise_n": e.noise_sigma_n,
