@@ -45,12 +45,12 @@ pub fn push_segment(positions_m: &[f64]) -> usize {
     let travel = max - positions_m[0];
     let jitter = MAX_BACKTRACK * travel;
     let rest = &positions_m[top + 1..];
-    if !(travel > 0.0) || rest.is_empty() || max - rest[rest.len() - 1] <= jitter {
+    if travel.is_nan() || travel <= 0.0 || rest.is_empty() || max - rest[rest.len() - 1] <= jitter {
         return n;
     }
     let mut low = max;
     for &y in rest {
-        if !(y <= low + jitter) {
+        if y.is_nan() || y > low + jitter {
             return n;
         }
         low = low.min(y);

@@ -1,7 +1,9 @@
 //! Scores the analysis on a signature set in memory and prints the confusion matrix and the
 //! landmark errors: `cargo run --release -p nanopush-dataset --example score_signatures --
-//! SEED N [NOISE_MIN_NN NOISE_MAX_NN]` (the tuning tool of the analysis; the report seed is
-//! scored by the tests).
+//! SEED N [NOISE_MIN_NN NOISE_MAX_NN] [-v]` (the tuning tool of the analysis; the report seed
+//! is scored by the tests). With `SET=DIR` in the environment it scores the first N traces of
+//! a set folder written by `nanopush dataset` instead; `-v` prints each misclassified trace
+//! and each contact more than 2 samples early.
 
 use nanopush_analysis::{Behaviour, ClassifierParams, Confusion, DetectorParams, EventErrors};
 use nanopush_dataset::signatures::{generate, trace_seed};
@@ -24,9 +26,11 @@ fn main() {
                     nanopush_io::read_json(format!("{d}/{stem}.json"), "a record").expect("record");
                 let t =
                     nanopush_io::ForceTrace::read_sim(format!("{d}/{stem}.csv")).expect("trace");
-                let mut p = nanopush_io::PushTrace::default();
-                p.stage_y_m = t.position_m;
-                p.force_measured_n = t.force_n;
+                let p = nanopush_io::PushTrace {
+                    stage_y_m: t.position_m,
+                    force_measured_n: t.force_n,
+                    ..Default::default()
+                };
                 (record, p)
             }
             None => generate(trace_seed(seed, i), i, noise),
@@ -37,16 +41,6 @@ fn main() {
         };
         let a = nanopush_analysis::analyze(&trace.stage_y_m, &trace.force_measured_n, params)
             .expect("a valid trace");
-        if std::env::var("DUMP")
-            .ok()
-            .and_then(|v| v.parse::<usize>().ok())
-            == Some(i)
-        {
-            let c = record.events.contact.unwrap_or(0);
-            for k in c.saturating_sub(20)..(c + 8).min(trace.force_measured_n.len()) {
-                println!("{k} {:.2}", trace.force_measured_n[k] * 1e9);
-            }
-        }
         let truth = Behaviour::from_label(&record.label).expect("label");
         confusion.add_analysis(truth, &a);
         errors.add(&record.events, &a.events);

@@ -124,23 +124,10 @@ pub enum ForceTraceError {
     /// A header name carrying a unit (`force (V)`, `pos [mm]`) that is not in the allowed list,
     /// with no unit flag to override it.
     #[error(
-        "{}: line 1, column {column} (`{name}`): unit `{unit}` from the header is not allowed; allowed: {} (or give `--{key}`)",
-        .path.display(), .allowed.join(", ")
+        "{}: line 1, column {} (`{}`): unit `{}` from the header is not allowed; allowed: {} (or give `--{}`)",
+        .0.path.display(), .0.column, .0.name, .0.unit, .0.allowed.join(", "), .0.key
     )]
-    HeaderUnit {
-        /// The file.
-        path: PathBuf,
-        /// 1-based column.
-        column: usize,
-        /// The header name.
-        name: String,
-        /// The unit found in it.
-        unit: String,
-        /// The flag that sets it (`position-unit`, ...).
-        key: String,
-        /// The allowed units.
-        allowed: Vec<String>,
-    },
+    HeaderUnit(Box<HeaderUnitError>),
     /// A unit not in the allowed list.
     #[error("`--{key}` = `{value}`: unknown unit; allowed: {}", .allowed.join(", "))]
     UnknownUnit {
@@ -151,6 +138,23 @@ pub enum ForceTraceError {
         /// The allowed units.
         allowed: Vec<String>,
     },
+}
+
+/// The details of [`ForceTraceError::HeaderUnit`].
+#[derive(Debug)]
+pub struct HeaderUnitError {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based column.
+    pub column: usize,
+    /// The header name.
+    pub name: String,
+    /// The unit found in it.
+    pub unit: String,
+    /// The flag that sets it (`position-unit`, ...).
+    pub key: String,
+    /// The allowed units.
+    pub allowed: Vec<String>,
 }
 
 /// The SI factor of `value` in the unit table `allowed` (e.g. [`POSITION_UNITS`]); the error
@@ -207,13 +211,15 @@ fn column_scale(
             .iter()
             .find(|(u, _)| *u == unit)
             .map(|(_, f)| *f)
-            .ok_or_else(|| ForceTraceError::HeaderUnit {
-                path: path.to_owned(),
-                column: file_column + 1,
-                name: name.to_owned(),
-                unit: unit.to_owned(),
-                key: key.to_owned(),
-                allowed: allowed.iter().map(|(u, _)| (*u).to_owned()).collect(),
+            .ok_or_else(|| {
+                ForceTraceError::HeaderUnit(Box::new(HeaderUnitError {
+                    path: path.to_owned(),
+                    column: file_column + 1,
+                    name: name.to_owned(),
+                    unit: unit.to_owned(),
+                    key: key.to_owned(),
+                    allowed: allowed.iter().map(|(u, _)| (*u).to_owned()).collect(),
+                }))
             }),
     }
 }
