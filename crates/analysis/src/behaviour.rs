@@ -1,12 +1,18 @@
 //! Motion-behaviour recognition from a constant-height force trace (MODEL.md §11.2).
 //!
 //! Features of the segment after the shearing point E (to D or the end), each with a physical
-//! meaning, accumulated online in O(1) per sample:
-//! - **line-fit residual** r: RMS of F_meas about its least-squares line against stage travel.
-//!   Steady sliding at constant height is a linear (here flat) force [seed: "linear slope"].
-//! - **stick–slip cycles**: a rise of ≥ 2 consecutive increments each within 50 % of the stick
+//! meaning, accumulated online in O(1) per sample (MODEL.md §11.4):
+//! - **line fit**: RMS residual r of F_meas about its least-squares line against stage travel,
+//!   its slope and its change over the segment; the same over the plateau after the last
+//!   sudden drop or re-stick rise [seed: "linear slope"].
+//! - **stick–slip teeth**: a rise of ≥ 2 consecutive increments each within 50 % of the stick
 //!   slope s (the B→E mean slope: the particle is stuck again and the chain loads at its series
-//!   stiffness) that ends in a drop ≥ δ [seed: "saw-tooth"].
+//!   stiffness), or a net rise ≥ ½ the drop over 3–40 samples, ended by a one-sample drop ≥ δ;
+//!   the number in the second half of the segment; the skewness of the force increments
+//!   (a saw-tooth, slow rise and sudden drop, has a negative one) [seed: "saw-tooth"].
+//! - **returns to zero**: the force comes within max(F_zero, 0.25·F̄) of zero after leaving
+//!   twice that band; their number, period in travel and spacing CV [seed: rolling, "the force
+//!   returns to zero at periodic intervals"].
 //! - **rolling dips**: a drop ≥ δ that recovers to the plateau (within max(3σ_F, 5 %)) within
 //!   2 samples, without a stick rise before it: the rolling particle re-sticks briefly and
 //!   rolls on, once per stage step [seed: "periodic curve structure"]. Periodicity: the
@@ -22,18 +28,23 @@
 //! Decision rule [choice, refines the order of MODEL.md §11.2]:
 //! 1. no contact B: no-motion (nothing touched the particle);
 //! 2. D found: rotation if exactly one second peak came after E and D followed it within 2R
-//!    (MODEL.md §11.2), or if E was found and the largest of the last 16 forces before the
-//!    loss run is ≥ ½·F̄ (a quick loss from the sliding level: the spinning particle turns
-//!    the contact off sideways, MODEL.md §6.4; the spatial simulator shows a force that
-//!    declines slowly while the particle spins and then falls to zero within ~10 samples);
-//!    else contact-lost (a tip that climbs over bends the force down to zero over ~R of
-//!    travel, without E);
+//!    (MODEL.md §11.2), or if E was found, the line after E changed by less than ½·F̄ (the
+//!    level held) and the largest of the last 16 forces before the loss run is ≥ ½·F̄ (a quick
+//!    loss from the sliding level: the spinning particle turns the contact off sideways,
+//!    MODEL.md §6.4; the spatial simulator shows a force that declines slowly while the
+//!    particle spins and then falls to zero within ~20 samples); else contact-lost (one drop:
+//!    a tip that climbs over bends the force down to zero);
 //! 3. no E: no-motion (the stick rise never ended);
-//! 4. ≥ 3 stick–slip cycles: stick-slip;
-//! 5. ≥ 3 periodic dips: rolling (the shallow saw-tooth of a sliding particle that re-sticks
+//! 4. ≥ 3 teeth in the second half, increment skewness in [−7, −0.5] and fewer returns to
+//!    zero than half the teeth: stick-slip;
+//! 5. ≥ 3 periodic returns to zero (spacing CV ≤ 0.5): rolling;
+//! 6. the stick–slip test of 4 without the zero-return condition: stick-slip;
+//! 7. ≥ 3 periodic dips: rolling (the shallow saw-tooth of a sliding particle that re-sticks
 //!    between stage steps is periodic too, but its drops stay below δ);
-//! 6. r ≤ max(3σ_F, 0.05·F̄): sliding;
-//! 7. otherwise the closest test wins with confidence below ½.
+//! 8. r ≤ max(3σ_F, 0.05·F̄), or the same for the plateau over at least half the segment:
+//!    sliding;
+//! 9. otherwise `uncertain`: the two nearest tests ([`OnlineAnalyzer::uncertain`]) with a
+//!    confidence below ½.
 //!
 //! Confidence: ½ + ½·m for the deciding test, with m ∈ [0, 1] its relative margin (how far the
 //! feature is past its threshold, as a fraction of the threshold, clamped), so 0.5 means "at the
@@ -240,11 +251,7 @@ impl LineFit {
 #[derive(Debug, Clone, Copy)]
 struct Accumulator {
     n: u64,
-    mean_x: f64,
-    mean_y: f64,
-    m2x: f64,
-    m2y: f64,
-    cxy: f64,
+    line: LineFit,
     prev: f64,
     prev2: f64,
     rise_run: u32,
@@ -293,11 +300,7 @@ impl Accumulator {
     fn new() -> Self {
         Self {
             n: 0,
-            mean_x: 0.0,
-            mean_y: 0.0,
-            m2x: 0.0,
-            m2y: 0.0,
-            cxy: 0.0,
+            line: LineFit::default(),
             prev: 0.0,
             prev2: 0.0,
             rise_run: 0,
@@ -522,18 +525,11 @@ impl OnlineAnalyzer {
         let sigma = self.detector.noise_sigma();
         let a = &mut self.acc;
         a.n += 1;
-        let n = a.n as f64;
-        let dx = y - a.mean_x;
-        let dy = f - a.mean_y;
-        a.mean_x += dx / n;
-        a.mean_y += dy / n;
-        a.m2x += dx * (y - a.mean_x);
-        a.m2y += dy * (f - a.mean_y);
-        a.cxy += dx * (f - a.mean_y);
+        a.line.add(y, f);
         a.tail.add(y, f);
         let stick = self.detector.stick_slope().unwrap_or(0.0);
-        let drop = (DROP_SIGMAS * sigma).max(DROP_FRACTION * a.mean_y.abs());
-        let tolerance = (FLAT_SIGMAS * sigma).max(FLAT_FRACTION * a.mean_y.abs());
+        let drop = (DROP_SIGMAS * sigma).max(DROP_FRACTION * a.line.mean_y.abs());
+        let tolerance = (FLAT_SIGMAS * sigma).max(FLAT_FRACTION * a.line.mean_y.abs());
         let increment = f - a.prev;
         if a.n > 1 {
             a.inc_n += 1;
@@ -548,7 +544,7 @@ impl OnlineAnalyzer {
             .params
             .detector
             .zero_band(sigma)
-            .max(ZERO_RETURN_FRACTION * a.mean_y.abs());
+            .max(ZERO_RETURN_FRACTION * a.line.mean_y.abs());
         if f.abs() > 2.0 * band {
             a.armed = true;
         } else if a.armed && f.abs() <= band {
@@ -643,20 +639,20 @@ impl OnlineAnalyzer {
     pub fn features(&self) -> Features {
         let a = &self.acc;
         let n = a.n.max(1) as f64;
-        let residual = if a.m2x > 0.0 {
-            ((a.m2y - a.cxy * a.cxy / a.m2x).max(0.0) / n).sqrt()
-        } else {
-            (a.m2y.max(0.0) / n).sqrt()
-        };
+        let line = &a.line;
         Features {
             samples: a.n,
-            mean_force_n: a.mean_y,
-            residual_rms_n: residual,
-            slope_n_per_m: if a.m2x > 0.0 { a.cxy / a.m2x } else { 0.0 },
+            mean_force_n: line.mean_y,
+            residual_rms_n: line.residual(),
+            slope_n_per_m: if line.m2x > 0.0 {
+                line.cxy / line.m2x
+            } else {
+                0.0
+            },
             plateau_samples: a.tail.n,
             plateau_residual_n: a.tail.residual(),
-            line_change_n: if a.m2x > 0.0 {
-                a.cxy / a.m2x * (12.0 * a.m2x / n).sqrt()
+            line_change_n: if line.m2x > 0.0 {
+                line.cxy / line.m2x * (12.0 * line.m2x / n).sqrt()
             } else {
                 0.0
             },

@@ -6,16 +6,23 @@
 //! taken at a uniform rate at constant push speed, so force increments per sample are slopes
 //! against stage travel.
 //!
-//! Rules (the thresholds scale with the noise σ_F estimated from the pre-contact baseline):
-//! - **Baseline.** Mean F₀ and standard deviation σ_F of the samples before B (Welford), each
-//!   joining one sample late so that the sample just before B (a snap-in) stays out.
-//! - **B, contact** [seed definition, MODEL.md §11.1, extended]: the first sample k with
-//!   |F_k − F₀| > F_th: a compressive rise, or the adhesive snap-in (jump to contact) that
-//!   pulls the tip down first. A smaller snap-in shows as a run of tensile samples just before
-//!   k (the tip rests on the particle in tension while a stepping stage pauses): the run of
-//!   consecutive samples below F₀ − σ_F that ends at k − 1 or k − 2 (within the last 13) is
-//!   the contact when its mean lies below F₀ − 3.5·σ_F/√n (n its length; a one-sided shift
-//!   test), and B is its first sample. Latency: k − B samples (≤ 13).
+//! Rules (every threshold is a significance test against the force noise σ_F of the free
+//! part of the trace, MODEL.md §11.3):
+//! - **Baseline and noise.** Mean F₀ of the samples before B (Welford) and σ_F from their first
+//!   differences (robust to drift: 1.4826·median|ΔF|/√2 over the first [`WARMUP`] differences,
+//!   then √(mean ΔF²/2) over the differences within 5·√2·σ_F), each sample joining one sample
+//!   late so that the sample just before B (a snap-in) stays out.
+//! - **B, contact** [seed definition, MODEL.md §11.1, made a significance test]: no test during
+//!   the first [`WARMUP`] samples; then the first sample k with
+//!   F_k − F₀ > max(F_th, 5·σ_F·(1 + 10/ν)·√(1 + 1/n)) ([`OnlineDetector::contact_threshold`]),
+//!   back-dated to the onset of the rise: the latest onset j whose ramp
+//!   F − F₀ = a·(i − j + 1) fits the last 13 samples (after the last one below F₀ − 3σ_F)
+//!   within 4σ_F² of the best residual sum of squares. A snap-in (the tip rests on the
+//!   particle in tension before the rise) is the contact only when significant: the run of
+//!   consecutive samples below F₀ − σ_F that ends one or two samples before the onset is the
+//!   contact when its mean lies below F₀ − 4.5·σ_F/√n (n its length; a one-sided shift test),
+//!   and B is its first sample. A tensile excursion alone is no contact. Latency: k − B
+//!   samples (≤ 13).
 //! - **E, shearing**: the end of the stick rise. A candidate k ≥ B with F_k − F₀ > F_th is E when
 //!   it was reached at the stick slope and the next increment falls well below it (k = B too,
 //!   when the force jumped to B in one sample):
