@@ -4,6 +4,7 @@
 use crate::behaviour::Behaviour;
 use crate::events::Events;
 use serde::Serialize;
+use std::fmt;
 
 /// Ground-truth landmark indices of one trace (0-based samples; `None` when absent).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
@@ -21,6 +22,8 @@ pub struct TruthEvents {
 pub struct Confusion {
     /// `counts[truth][predicted]`.
     pub counts: [[u32; 6]; 6],
+    /// `uncertain[truth]`: traces reported as uncertain (counted as wrong).
+    pub uncertain: [u32; 6],
 }
 
 impl Confusion {
@@ -29,15 +32,48 @@ impl Confusion {
         self.counts[truth.index()][predicted.index()] += 1;
     }
 
-    /// Traces of a true class.
+    /// Adds one analysed trace: its behaviour, or the uncertain column.
+    pub fn add_analysis(&mut self, truth: Behaviour, analysis: &crate::Analysis) {
+        if analysis.uncertain.is_some() {
+            self.uncertain[truth.index()] += 1;
+        } else {
+            self.add(truth, analysis.behaviour);
+        }
+    }
+
+    /// Traces of a true class (uncertain ones included).
     pub fn total(&self, truth: Behaviour) -> u32 {
-        self.counts[truth.index()].iter().sum()
+        self.counts[truth.index()].iter().sum::<u32>() + self.uncertain[truth.index()]
     }
 
     /// Fraction of the traces of a true class labelled correctly (`None` without traces).
     pub fn accuracy(&self, truth: Behaviour) -> Option<f64> {
         let n = self.total(truth);
         (n > 0).then(|| f64::from(self.counts[truth.index()][truth.index()]) / f64::from(n))
+    }
+}
+
+/// The matrix as text: one row per true class, one column per predicted class, then the
+/// class accuracy in percent (`-` without traces).
+impl fmt::Display for Confusion {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:>14}", "")?;
+        for b in Behaviour::ALL {
+            write!(f, "{:>13}", b.as_str())?;
+        }
+        writeln!(f, "{:>13}{:>10}", "uncertain", "accuracy")?;
+        for (b, row) in Behaviour::ALL.iter().zip(self.counts) {
+            write!(f, "{:>14}", b.as_str())?;
+            for c in row {
+                write!(f, "{c:>13}")?;
+            }
+            write!(f, "{:>13}", self.uncertain[b.index()])?;
+            match self.accuracy(*b) {
+                Some(a) => writeln!(f, "{:>9.1}%", 100.0 * a)?,
+                None => writeln!(f, "{:>10}", "-")?,
+            }
+        }
+        Ok(())
     }
 }
 
@@ -52,6 +88,9 @@ pub struct LandmarkErrors {
     pub missed: u32,
     /// Traces with a detection but no landmark in truth.
     pub spurious: u32,
+    /// Traces whose detection lies more than the tolerance before the true landmark (for B:
+    /// a false early contact).
+    pub early: u32,
     /// Largest |detected − true| index where both exist, samples.
     pub max_error: usize,
     /// Mean |detected − true| index where both exist, samples.
@@ -73,6 +112,8 @@ impl LandmarkErrors {
                 self.mean_error += (e as f64 - self.mean_error) / f64::from(self.both);
                 if e <= tolerance {
                     self.within += 1;
+                } else if f < t {
+                    self.early += 1;
                 }
             }
         }
@@ -87,10 +128,38 @@ impl LandmarkErrors {
     }
 }
 
+/// One line per landmark: the fraction within the tolerance, misses, spurious detections and
+/// the index errors.
+impl fmt::Display for EventErrors {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (name, l) in [
+            ("contact B", &self.contact),
+            ("shearing E", &self.shearing),
+            ("contact loss D", &self.contact_loss),
+        ] {
+            writeln!(
+                f,
+                "{name:<15} within {} samples: {:.1}% ({} of {}); missed {}, spurious {}, early {}, max error {}, mean error {:.2} samples",
+                self.tolerance,
+                100.0 * l.fraction_within(),
+                l.within,
+                l.total,
+                l.missed,
+                l.spurious,
+                l.early,
+                l.max_error,
+                l.mean_error
+            )?;
+        }
+        Ok(())
+    }
+}
+
 /// Landmark errors of B, E and D.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct EventErrors {
     /// Tolerance, samples.
+    #[serde(rename = "tolerance_samples")]
     pub tolerance: usize,
     /// Contact B.
     pub contact: LandmarkErrors,
