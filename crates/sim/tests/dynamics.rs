@@ -63,6 +63,8 @@ fn spring_block_stick_slip_matches_period_and_force_drop() {
         "friction.tip_particle=0",
         "friction.tip_particle_static=0",
         "friction.transition=step",
+        // the spring-block estimate is of instant healing: static friction back on each stick
+        "friction.healing=instant",
         "particle.youngs_modulus=1e13",
         "substrate.youngs_modulus=1e13",
         "tip.youngs_modulus=1e13",

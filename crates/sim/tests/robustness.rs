@@ -107,14 +107,21 @@ fn start_outside_the_stage_range_is_an_error() {
     assert!(err.contains("outside the stage range"), "{err}");
 }
 
-/// Work snapshot (MODEL.md §7.3 item 4): the default push's solver statistics, so a change
-/// that doubles the work shows up in review (BENCHMARKS.md). With the Jacobian kept between
-/// solves (Broyden quasi-Newton iterations of one residual each, converged to rounding, while
-/// the tip sticks): 4 624 solves, 28 103 iterations, 41 992 residuals, 204 events, no dynamic
-/// phase.
+/// Work snapshot (MODEL.md §7.3 item 4): the solver statistics of a push, so a change that
+/// doubles the work shows up in review (BENCHMARKS.md). The heaviest case is the quantised
+/// stage with backlash and instant healing, whose move–hold jerks re-stick the particle at
+/// every 10 nm step: with the Jacobian kept between solves (Broyden quasi-Newton iterations of
+/// one residual each, converged to rounding, while the tip sticks) 4 624 solves, 28 103
+/// iterations, 41 992 residuals, 204 events, no dynamic phase. The default stage (noise-floor
+/// resolution, Prandtl–Ishlinskii hysteresis, ageing) slides smoothly: 1 583 solves, 11 134
+/// iterations, 14 334 residuals, 8 events.
 #[test]
 fn default_push_work_snapshot() {
-    let r = run(&[]);
+    let r = run(&[
+        "stage.resolution_model=quantised",
+        "stage.hysteresis_model=play",
+        "friction.healing=instant",
+    ]);
     let st = r.stats;
     assert!((3_000..=7_000).contains(&st.equilibrium_solves), "{st:?}");
     assert!(st.newton_iterations <= 8 * st.equilibrium_solves, "{st:?}");
@@ -124,6 +131,15 @@ fn default_push_work_snapshot() {
     );
     assert!((150..=260).contains(&st.events), "{st:?}");
     assert_eq!(st.dynamic_phases, 0, "{st:?}");
+    let default = run(&[]).stats;
+    assert!(
+        (1_000..=2_500).contains(&default.equilibrium_solves) && default.events <= 16,
+        "{default:?}"
+    );
+    assert!(
+        default.residual_evaluations <= 12 * default.equilibrium_solves,
+        "{default:?}"
+    );
     let ideal = run(&["stage.resolution=0", "stage.hysteresis_ratio=0"]).stats;
     assert!(
         ideal.equilibrium_solves <= 1_500 && ideal.events <= 8,

@@ -10,6 +10,10 @@ use nanopush_sim::{EventKind, SimResult, simulate};
 fn run(tolerance: &str) -> SimResult {
     let sets = [
         "friction.transition=step",
+        // the reference stick-slip: static friction back at once on each stick, and the
+        // single play of the backlash stage (MODEL.md 2.8, 4.3)
+        "friction.healing=instant",
+        "stage.hysteresis_model=play",
         "stage.resolution=0",
         &format!("simulation.tolerance={tolerance}"),
     ];
