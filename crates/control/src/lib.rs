@@ -7,4 +7,4 @@
 
 pub mod force_law;
 
-pub use force_law::ForceLaw;
+pub use force_law::{Adaptation, ForceController, ForceLaw};

@@ -214,6 +214,11 @@ pub fn push_with<I: Instrument>(
     for x in &probe.trace[first - search..first] {
         detector.push(along(x.stage_m), x.force_n);
     }
+    // controller II's law with its plant-gain estimate for this push
+    let mut force_law = match s.z_control {
+        ZControl::Force(law) => Some(law.start()),
+        ZControl::Height => None,
+    };
     let mut end_s = s.distance;
     let mut path = 0.0;
     let mut z = s.z;
@@ -310,7 +315,7 @@ pub fn push_with<I: Instrument>(
             pid[1].update(previous[1], m[1]),
         ];
         previous = point;
-        if let (ZControl::Force(law), Some(_)) = (s.z_control, e) {
+        if let (Some(law), Some(_)) = (force_law.as_mut(), e) {
             z = (z + law.step(probe.last.force_n)).max(s.z_floor);
         }
         // the set-point never moves back along û: a PID correction of a noisy position reading

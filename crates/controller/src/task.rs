@@ -1,12 +1,12 @@
 //! The whole pushing task: image → detect → select → push (with retries) → re-image → report
 //! (MODEL.md §5.3, §8).
 
-use nanopush_control::ForceLaw;
+use nanopush_control::{Adaptation, ForceLaw};
 use nanopush_image::{DetectOptions, Particle, detect};
 use nanopush_instrument::{
     Capabilities, Instrument, InstrumentError, Range, Scan, ScanRequest, check_target,
 };
-use nanopush_physics::params::{ControllerParams, PushGeometry, Setup, Strategy};
+use nanopush_physics::params::{ControllerParams, ForceLawKind, PushGeometry, Setup, Strategy};
 use serde::{Deserialize, Serialize};
 
 use crate::park::{Park, ParkError, ParkSettings, auto_park};
@@ -47,12 +47,17 @@ pub struct PushSpec {
     /// Plant gain S = ∂F_meas/∂z_b of controller II in steady sliding, N/m, signed (see
     /// [`ForceLaw`]); the caller estimates it (e.g. from the steady-sliding closed form).
     pub force_sensitivity: f64,
+    /// Forgetting factor λ of the online plant-gain estimate (`simulation.force_forgetting`
+    /// with `simulation.force_law = adaptive`, MODEL.md §8.2), dimensionless; `None`: S fixed.
+    /// The estimate is bounded by the instrument's lever stiffness.
+    pub force_forgetting: Option<f64>,
 }
 
 impl PushSpec {
     /// From a scenario: `push.step`, `push.control_interval`, `push.geometry` (with δ_s0 of
     /// the scenario's particle, MODEL.md §5.4), `simulation.clearance`,
-    /// `simulation.force_reference`, `simulation.force_gain`; the strategy and S as given.
+    /// `simulation.force_reference`, `simulation.force_gain`, `simulation.force_law` and
+    /// `simulation.force_forgetting`; the strategy and S as given.
     pub fn from_setup(setup: &Setup, strategy: Strategy, force_sensitivity: f64) -> Self {
         let height = match setup.push.geometry {
             PushGeometry::FixedHeight => PushHeight::FixedHeight {
@@ -77,6 +82,10 @@ impl PushSpec {
             force_reference: setup.simulation.force_reference,
             force_gain: setup.simulation.force_gain,
             force_sensitivity,
+            force_forgetting: match setup.simulation.force_law {
+                ForceLawKind::Fixed => None,
+                ForceLawKind::Adaptive => Some(setup.simulation.force_forgetting),
+            },
         }
     }
 }
@@ -560,6 +569,12 @@ pub fn run_task_with<I: Instrument>(
                         gain: spec.force_gain,
                         sensitivity: spec.force_sensitivity,
                         max_step: p.force_step_limit,
+                        adaptation: spec.force_forgetting.map_or(Adaptation::Fixed, |f| {
+                            Adaptation::Rls {
+                                forgetting: f,
+                                stiffness: caps.lever_stiffness,
+                            }
+                        }),
                     }),
                 };
                 let settings = PushSettings {

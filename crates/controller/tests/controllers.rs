@@ -39,6 +39,7 @@ fn spec(strategy: Strategy) -> PushSpec {
         force_reference: 80e-9,
         force_gain: 0.3,
         force_sensitivity: sliding_sensitivity(&Double::reference(), 80e-9),
+        force_forgetting: None,
     }
 }
 

@@ -316,6 +316,13 @@ pub struct SimulationParams {
     pub force_reference_rule: ForceReference,
     /// Gain g_z of the incremental constant-force z law, dimensionless (0.3).
     pub force_gain: f64,
+    /// How the constant-force z law knows its plant gain ∂F_meas/∂z_b (MODEL.md §8.2):
+    /// `fixed` (the caller's estimate throughout) or `adaptive` (recursive least squares with
+    /// forgetting from the law's own z steps, started at the caller's estimate).
+    pub force_law: ForceLawKind,
+    /// Forgetting factor λ of the adaptive law's estimator per control interval,
+    /// dimensionless, in (0, 1] (0.95: a memory of ≈ 20 intervals).
+    pub force_forgetting: f64,
     /// Push model: `planar` (y–z with spin, default) or `spatial` (adds x and the vertical-axis spin).
     pub model: PushModel,
     /// Lateral offset e_off of the push line from the particle centre (spatial model), m.
@@ -686,6 +693,15 @@ option_enum!(
         Explicit,
         /// 1.2× the steady constant-height force (a preliminary push).
         FromTrial
+    }
+);
+option_enum!(
+    /// Plant-gain rule of the constant-force z law (MODEL.md §8.2).
+    ForceLawKind {
+        /// The caller's estimate of ∂F_meas/∂z_b throughout.
+        Fixed,
+        /// Estimated online (recursive least squares with forgetting).
+        Adaptive
     }
 );
 option_enum!(

@@ -458,6 +458,13 @@ pub const RANGES: &[Range] = &[
         "",
         "an incremental integral gain; above 1 the law overshoots",
     ),
+    open_lo(
+        "simulation.force_forgetting",
+        0.0,
+        1.0,
+        "",
+        "the adaptive force law's forgetting factor per control interval (1: no forgetting)",
+    ),
     closed(
         "simulation.lateral_offset",
         -1e-4,

@@ -97,6 +97,19 @@ pub fn force_reference_of(setup: &Setup) -> f64 {
     }
 }
 
+/// How controller II's law knows its plant gain (`simulation.force_law`): fixed, or estimated
+/// online with `simulation.force_forgetting`, its magnitude bounded by the lever stiffness
+/// `k_lever` (N/m) (MODEL.md §8.2).
+fn force_adaptation(setup: &Setup, k_lever: f64) -> nanopush_control::Adaptation {
+    match setup.simulation.force_law {
+        nanopush_physics::params::ForceLawKind::Fixed => nanopush_control::Adaptation::Fixed,
+        nanopush_physics::params::ForceLawKind::Adaptive => nanopush_control::Adaptation::Rls {
+            forgetting: setup.simulation.force_forgetting,
+            stiffness: k_lever,
+        },
+    }
+}
+
 /// The signed plant gain S = ∂F_meas/∂z_b (N/m) of constant-force pushing for the scenario
 /// at its pushing height (MODEL.md §5.4), with the lever's normal stiffness k: what the
 /// force-law controllers (`nanopush_control::ForceLaw`) need. See [`simulate`]'s force mode.
@@ -222,11 +235,15 @@ pub fn simulate(setup: &Setup) -> Result<SimResult, SimError> {
     };
     let mut z_cmd = z_b;
     let k_lever = plant.lever.normal_stiffness();
-    let force_law = (sim.strategy == Strategy::Force).then(|| nanopush_control::ForceLaw {
-        reference: force_reference_of(setup),
-        gain: sim.force_gain,
-        sensitivity: force_sensitivity(setup, z_b, k_lever),
-        max_step: setup.push.step,
+    let mut force_law = (sim.strategy == Strategy::Force).then(|| {
+        nanopush_control::ForceLaw {
+            reference: force_reference_of(setup),
+            gain: sim.force_gain,
+            sensitivity: force_sensitivity(setup, z_b, k_lever),
+            max_step: setup.push.step,
+            adaptation: force_adaptation(setup, k_lever),
+        }
+        .start()
     });
     let mut travel_end_logged = false;
     run.record(0.0, [x_centre + offset, start_y, z_b]);
@@ -266,7 +283,7 @@ pub fn simulate(setup: &Setup) -> Result<SimResult, SimError> {
             .any(|e| e.kind == EventKind::Shearing || e.kind == EventKind::RollStart);
         if let (true, Some(law), true, true) = (
             control_due,
-            force_law,
+            force_law.as_mut(),
             sheared,
             run.session.contact().is_some(),
         ) {

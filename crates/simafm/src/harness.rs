@@ -129,6 +129,8 @@ where
     // (`nanopush_sim::force_sensitivity_of`, +0.37 N/m) holds only after the tip has slipped
     // to its steady position, hundreds of nm of travel later; a law on it moves z the wrong
     // way within a tick and drove the force from 40 to 125 nN (a measured trace).
+    // With `simulation.force_law = adaptive` −k is the prior of the online estimate, which
+    // follows the slope to its positive steady value when the tip slips over the particle.
     let sensitivity = -caps.lever_stiffness;
     let mut push = PushSpec::from_setup(setup, spec.strategy, sensitivity);
     push.force_reference = nanopush_sim::force_reference_of(setup);
