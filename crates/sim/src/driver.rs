@@ -81,20 +81,47 @@ fn force_sensitivity(setup: &Setup, z_b: f64, k_lever: f64) -> f64 {
 }
 
 /// Controller II's force reference F_ref, N (MODEL.md §8.2): `simulation.force_reference`, or
-/// with `force_reference_rule = from_trial` 1.2× the steady measured force of seed (19) at the
-/// scenario's pushing height (the seed's preliminary constant-height push); the explicit value
-/// when no steady sliding exists.
+/// with `force_reference_rule = from_trial` 1.2× the steady measured force of the seed's
+/// preliminary constant-height push, [`trial_force`]; the explicit value when the trial push
+/// does not slide.
 pub fn force_reference_of(setup: &Setup) -> f64 {
     use nanopush_physics::params::ForceReference;
     match setup.simulation.force_reference_rule {
         ForceReference::Explicit => setup.simulation.force_reference,
         ForceReference::FromTrial => {
-            let lambda = nanopush_physics::pushing::tip_friction_ratio(setup).lambda;
-            let z_b = nanopush_physics::pushing::pushing_height(setup);
-            steady_force_at(setup, lambda, z_b)
-                .map_or(setup.simulation.force_reference, |f| 1.2 * f)
+            trial_force(setup).map_or(setup.simulation.force_reference, |f| 1.2 * f)
         }
     }
+}
+
+/// The preliminary push of `force_reference_rule = from_trial` (MODEL.md §8.2): this
+/// simulator's constant-height push of the scenario at its pushing height, and the median of
+/// its measured force F_meas over the sliding samples of the second half of the travel after
+/// the shearing point, N (the force a constant-force push at that height meets, rather than
+/// the seed-(19) steady state, which a 1 µm push does not reach). `None` when the trial fails
+/// or never slides.
+pub fn trial_force(setup: &Setup) -> Option<f64> {
+    let mut s = setup.clone();
+    s.simulation.strategy = Strategy::Height;
+    let r = simulate(&s).ok()?;
+    let t_shear = r
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::Shearing)
+        .map(|e| e.t)?;
+    let t_end = r.samples.last()?.t;
+    let t_half = 0.5 * (t_shear + t_end);
+    let mut f: Vec<f64> = r
+        .samples
+        .iter()
+        .filter(|x| x.t >= t_half && x.mode == Mode::Sliding && x.force_measured.is_finite())
+        .map(|x| x.force_measured)
+        .collect();
+    if f.is_empty() {
+        return None;
+    }
+    f.sort_by(f64::total_cmp);
+    Some(f[f.len() / 2])
 }
 
 /// How controller II's law knows its plant gain (`simulation.force_law`): fixed, or estimated

@@ -34,6 +34,6 @@ pub mod spatial;
 pub mod study;
 pub mod trace;
 
-pub use driver::{SimError, force_reference_of, force_sensitivity_of, simulate};
+pub use driver::{SimError, force_reference_of, force_sensitivity_of, simulate, trial_force};
 pub use session::{ContactForces, ContactSession};
 pub use trace::{Event, EventKind, Mode, Sample, SimResult, Stats, Summary};

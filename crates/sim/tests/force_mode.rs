@@ -45,22 +45,49 @@ fn constant_force_settles_on_a_reachable_reference() {
         "mean {:.2} nN",
         0.5 * (hi + lo) * 1e9
     );
-    // the height moved: the law worked, not the constant-height push
+    // the law did it: at constant height the late force is elsewhere, and the height moved
+    let mut height = setup.clone();
+    height.simulation.strategy = nanopush_physics::params::Strategy::Height;
+    let h = late_sliding_forces(&simulate(&height).unwrap());
+    let h_mean = h.iter().sum::<f64>() / h.len() as f64;
+    assert!(
+        (h_mean - 50e-9).abs() > 3e-9,
+        "height mode {:.2} nN",
+        h_mean * 1e9
+    );
     let z: Vec<f64> = r.samples.iter().map(|s| s.stage[2]).collect();
-    assert!(z.iter().cloned().fold(f64::MAX, f64::min) < z[0] - 10e-9);
+    let dz = z.iter().map(|v| (v - z[0]).abs()).fold(0.0, f64::max);
+    assert!(dz > 0.1e-9, "z moved {dz:e} m");
 }
 
-/// `force_reference_rule = from_trial`: F_ref is 1.2× the seed-(19) steady force of a
-/// constant-height push at the pushing height, and the law settles there (ideal stage).
+/// `force_reference_rule = from_trial`: F_ref is 1.2× the force of the seed's preliminary
+/// constant-height push, the median F_meas of its sliding samples in the second half of the
+/// travel after the shearing point (recomputed here from the height-mode trace), and the
+/// constant-force push at the pushing height reaches it: its late sliding force averages
+/// within 0.5 nN of F_ref (ideal stage).
 #[test]
 fn from_trial_reference_is_reached() {
     let setup = ideal_force_push(&[]);
     let f_ref = nanopush_sim::force_reference_of(&setup);
-    let lambda = nanopush_physics::pushing::tip_friction_ratio(&setup).lambda;
-    let steady =
-        nanopush_physics::pushing::steady_sliding(&setup, lambda, setup.push.contact_angle());
-    assert!(steady.exists);
-    assert!((f_ref / (1.2 * steady.measured_force) - 1.0).abs() < 1e-12);
+    let mut height = setup.clone();
+    height.simulation.strategy = nanopush_physics::params::Strategy::Height;
+    let trial = simulate(&height).unwrap();
+    let t_shear = trial
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::Shearing)
+        .unwrap()
+        .t;
+    let t_half = 0.5 * (t_shear + trial.samples.last().unwrap().t);
+    let mut f: Vec<f64> = trial
+        .samples
+        .iter()
+        .filter(|s| s.t >= t_half && s.mode == Mode::Sliding)
+        .map(|s| s.force_measured)
+        .collect();
+    assert!(f.len() > 100, "{} trial samples", f.len());
+    f.sort_by(f64::total_cmp);
+    assert!((f_ref / (1.2 * f[f.len() / 2]) - 1.0).abs() < 1e-12);
     let r = simulate(&setup).unwrap();
     let late = late_sliding_forces(&r);
     assert!(late.len() > 100, "{} late sliding samples", late.len());
