@@ -5,7 +5,9 @@
 use nanopush_controller::push::{ContactOutcome, PushEnd};
 use nanopush_controller::task::{Outcome, ParticleSelector, TaskError};
 use nanopush_instrument::{Capabilities, Instrument, InstrumentError, Reading, Scan, ScanRequest};
-use nanopush_physics::params::{ForceReference, Setup, Strategy};
+use nanopush_physics::params::{
+    ForceLawKind, ForceReference, FrictionHealing, HysteresisModel, ResolutionModel, Setup, Strategy,
+};
 use nanopush_simafm::SimulatedAfm;
 use nanopush_simafm::harness::{
     HarnessError, SimTask, TaskSpec, run_simulated_task, run_simulated_task_through,
@@ -130,7 +132,7 @@ fn particle_not_where_the_image_says_ends_without_contact() {
     assert_below_limit(&setup, &task);
 }
 
-/// Controller II with a force reference (200 nN) far above the force the particle can take
+/// Controller II (fixed law, stick–slip stage) with a force reference (200 nN) far above the force the particle can take
 /// at the pushing height and a fast z law (5 nm per interval instead of 0.5 nm): the law
 /// drives the tip down the particle until it slips off it. The push ends in a reported
 /// contact loss, the retry loop pushes the rest (at constant height after a slip-off), the
@@ -141,6 +143,13 @@ fn tip_slipping_off_is_reported() {
     setup.simulation.force_reference_rule = ForceReference::Explicit;
     setup.simulation.force_reference = 200e-9;
     setup.controller.force_step_limit = 5e-9;
+    // the fixed −k law on the quantised stage with backlash and instant healing: the law
+    // keeps lowering the tip while the force stays below F_ref and the stick–slip lets it slip
+    // off (on the default stage the particle takes at most ~120 nN and the tip stays on it)
+    setup.simulation.force_law = ForceLawKind::Fixed;
+    setup.stage.resolution_model = ResolutionModel::Quantised;
+    setup.stage.hysteresis_model = HysteresisModel::Play;
+    setup.friction.healing = FrictionHealing::Instant;
     let task = run_simulated_task(&setup, &spec(&setup, Strategy::Force), 11).expect("task runs");
     let r = &task.report;
     let lost = r
