@@ -6,7 +6,8 @@ use nanopush_controller::push::{ContactOutcome, PushEnd};
 use nanopush_controller::task::{Outcome, ParticleSelector, TaskError};
 use nanopush_instrument::{Capabilities, Instrument, InstrumentError, Reading, Scan, ScanRequest};
 use nanopush_physics::params::{
-    ForceLawKind, ForceReference, FrictionHealing, HysteresisModel, ResolutionModel, Setup, Strategy,
+    ForceLawKind, ForceReference, FrictionHealing, HysteresisModel, ResolutionModel, Setup,
+    Strategy,
 };
 use nanopush_simafm::SimulatedAfm;
 use nanopush_simafm::harness::{
