@@ -310,15 +310,16 @@ pub struct SimulationParams {
     /// Force reference F_ref of the constant-force strategy, N (80 nN).
     pub force_reference: f64,
     /// How controller II's F_ref is chosen (MODEL.md §8.2 `f_ref`): `explicit` uses
-    /// `force_reference`; `from_trial` takes 1.2× the steady measured force of a
+    /// `force_reference`; `from_trial` takes the measured sliding force of a simulated
     /// constant-height push at the pushing height (the seed sets F_ref from preliminary
-    /// pushes), from the seed-(19) closed form.
+    /// pushes; `nanopush_sim::trial_force`).
     pub force_reference_rule: ForceReference,
     /// Gain g_z of the incremental constant-force z law, dimensionless (0.3).
     pub force_gain: f64,
-    /// How the constant-force z law knows its plant gain ∂F_meas/∂z_b (MODEL.md §8.2):
-    /// `fixed` (the caller's estimate throughout) or `adaptive` (recursive least squares with
-    /// forgetting from the law's own z steps, started at the caller's estimate).
+    /// How controller II's z law on the (simulated) instrument knows its plant gain
+    /// ∂F_meas/∂z_b (MODEL.md §8.2): `fixed` (−k throughout) or `adaptive` (recursive least
+    /// squares with forgetting from the law's own z steps, started at −k). `nanopush simulate`
+    /// always uses the steady-sliding closed-form slope.
     pub force_law: ForceLawKind,
     /// Forgetting factor λ of the adaptive law's estimator per control interval,
     /// dimensionless, in (0, 1] (0.95: a memory of ≈ 20 intervals).
@@ -691,7 +692,7 @@ option_enum!(
     ForceReference {
         /// `simulation.force_reference` as given.
         Explicit,
-        /// 1.2× the steady constant-height force (a preliminary push).
+        /// The sliding force of a preliminary constant-height push.
         FromTrial
     }
 );

@@ -81,16 +81,15 @@ fn force_sensitivity(setup: &Setup, z_b: f64, k_lever: f64) -> f64 {
 }
 
 /// Controller II's force reference F_ref, N (MODEL.md §8.2): `simulation.force_reference`, or
-/// with `force_reference_rule = from_trial` 1.2× the steady measured force of the seed's
-/// preliminary constant-height push, [`trial_force`]; the explicit value when the trial push
-/// does not slide.
+/// with `force_reference_rule = from_trial` the force of the seed's preliminary
+/// constant-height push, [`trial_force`], which the law meets at the pushing height (a higher
+/// reference drives the tip down the particle into tip–particle slips); the explicit value
+/// when the trial push does not slide.
 pub fn force_reference_of(setup: &Setup) -> f64 {
     use nanopush_physics::params::ForceReference;
     match setup.simulation.force_reference_rule {
         ForceReference::Explicit => setup.simulation.force_reference,
-        ForceReference::FromTrial => {
-            trial_force(setup).map_or(setup.simulation.force_reference, |f| 1.2 * f)
-        }
+        ForceReference::FromTrial => trial_force(setup).unwrap_or(setup.simulation.force_reference),
     }
 }
 
@@ -122,19 +121,6 @@ pub fn trial_force(setup: &Setup) -> Option<f64> {
     }
     f.sort_by(f64::total_cmp);
     Some(f[f.len() / 2])
-}
-
-/// How controller II's law knows its plant gain (`simulation.force_law`): fixed, or estimated
-/// online with `simulation.force_forgetting`, its magnitude bounded by the lever stiffness
-/// `k_lever` (N/m) (MODEL.md §8.2).
-fn force_adaptation(setup: &Setup, k_lever: f64) -> nanopush_control::Adaptation {
-    match setup.simulation.force_law {
-        nanopush_physics::params::ForceLawKind::Fixed => nanopush_control::Adaptation::Fixed,
-        nanopush_physics::params::ForceLawKind::Adaptive => nanopush_control::Adaptation::Rls {
-            forgetting: setup.simulation.force_forgetting,
-            stiffness: k_lever,
-        },
-    }
 }
 
 /// The signed plant gain S = ∂F_meas/∂z_b (N/m) of constant-force pushing for the scenario
@@ -268,7 +254,10 @@ pub fn simulate(setup: &Setup) -> Result<SimResult, SimError> {
             gain: sim.force_gain,
             sensitivity: force_sensitivity(setup, z_b, k_lever),
             max_step: setup.push.step,
-            adaptation: force_adaptation(setup, k_lever),
+            // the closed-form slope at the operating point is the steady regime this law
+            // brings the push to in 10 nm steps; `simulation.force_law` is the instrument
+            // controller's (MODEL.md §8.2)
+            adaptation: nanopush_control::Adaptation::Fixed,
         }
         .start()
     });

@@ -60,7 +60,7 @@ fn constant_force_settles_on_a_reachable_reference() {
     assert!(dz > 0.1e-9, "z moved {dz:e} m");
 }
 
-/// `force_reference_rule = from_trial`: F_ref is 1.2× the force of the seed's preliminary
+/// `force_reference_rule = from_trial`: F_ref is the force of the seed's preliminary
 /// constant-height push, the median F_meas of its sliding samples in the second half of the
 /// travel after the shearing point (recomputed here from the height-mode trace), and the
 /// constant-force push at the pushing height reaches it: its late sliding force averages
@@ -87,7 +87,7 @@ fn from_trial_reference_is_reached() {
         .collect();
     assert!(f.len() > 100, "{} trial samples", f.len());
     f.sort_by(f64::total_cmp);
-    assert!((f_ref / (1.2 * f[f.len() / 2]) - 1.0).abs() < 1e-12);
+    assert!((f_ref / f[f.len() / 2] - 1.0).abs() < 1e-12);
     let r = simulate(&setup).unwrap();
     let late = late_sliding_forces(&r);
     assert!(late.len() > 100, "{} late sliding samples", late.len());
