@@ -310,12 +310,20 @@ pub struct SimulationParams {
     /// Force reference F_ref of the constant-force strategy, N (80 nN).
     pub force_reference: f64,
     /// How controller II's F_ref is chosen (MODEL.md §8.2 `f_ref`): `explicit` uses
-    /// `force_reference`; `from_trial` takes 1.2× the steady measured force of a
+    /// `force_reference`; `from_trial` takes the measured sliding force of a simulated
     /// constant-height push at the pushing height (the seed sets F_ref from preliminary
-    /// pushes), from the seed-(19) closed form.
+    /// pushes; `nanopush_sim::trial_force`).
     pub force_reference_rule: ForceReference,
     /// Gain g_z of the incremental constant-force z law, dimensionless (0.3).
     pub force_gain: f64,
+    /// How controller II's z law on the (simulated) instrument knows its plant gain
+    /// ∂F_meas/∂z_b (MODEL.md §8.2): `fixed` (−k throughout) or `adaptive` (recursive least
+    /// squares with forgetting from the law's own z steps, started at −k). `nanopush simulate`
+    /// always uses the steady-sliding closed-form slope.
+    pub force_law: ForceLawKind,
+    /// Forgetting factor λ of the adaptive law's estimator per control interval,
+    /// dimensionless, in (0, 1] (0.95: a memory of ≈ 20 intervals).
+    pub force_forgetting: f64,
     /// Push model: `planar` (y–z with spin, default) or `spatial` (adds x and the vertical-axis spin).
     pub model: PushModel,
     /// Lateral offset e_off of the push line from the particle centre (spatial model), m.
@@ -684,8 +692,17 @@ option_enum!(
     ForceReference {
         /// `simulation.force_reference` as given.
         Explicit,
-        /// 1.2× the steady constant-height force (a preliminary push).
+        /// The sliding force of a preliminary constant-height push.
         FromTrial
+    }
+);
+option_enum!(
+    /// Plant-gain rule of the constant-force z law (MODEL.md §8.2).
+    ForceLawKind {
+        /// The caller's estimate of ∂F_meas/∂z_b throughout.
+        Fixed,
+        /// Estimated online (recursive least squares with forgetting).
+        Adaptive
     }
 );
 option_enum!(
