@@ -17,28 +17,10 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// The spec file of a set folder.
-pub const SPEC_FILE: &str = "dataset.json";
+pub use nanopush_dataset::folder::{SPEC_FILE, read_spec};
 
 /// The table of finished traces inside a set's folder (one row per trace, in completion order).
 pub const TABLE_FILE: &str = "traces.csv";
-
-/// Reads `DIR/dataset.json`; `None` when the folder has none.
-pub fn read_spec(dir: &Path) -> anyhow::Result<Option<DatasetSpec>> {
-    let path = dir.join(SPEC_FILE);
-    if !path.exists() {
-        return Ok(None);
-    }
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    let spec = serde_json::from_str(&text).with_context(|| {
-        format!(
-            "{}: not a dataset spec (keys format_version, seed, n, rotation)",
-            path.display()
-        )
-    })?;
-    Ok(Some(spec))
-}
 
 /// Trace files (`trace_*.csv` / `trace_*.json`) in `dir`, sorted.
 fn trace_files(dir: &Path) -> anyhow::Result<Vec<String>> {

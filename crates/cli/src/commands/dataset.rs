@@ -6,8 +6,6 @@ use nanopush_jobs::dataset::{self, DatasetJob};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-pub use nanopush_jobs::dataset::{SPEC_FILE, read_spec};
-
 /// Arguments of `nanopush dataset`.
 #[derive(Args, Debug)]
 pub struct DatasetArgs {
