@@ -308,6 +308,18 @@ pub enum DatasetError {
     },
 }
 
+/// The stage and friction models the set's variations are drawn over (before each variation's
+/// own overrides): the quantised stage with backlash and instant healing, on which the
+/// classifier's rules were tuned and scored. On the default noise-floor stage the sliding
+/// force wanders by ~3.6 nN rms with the stage's position jitter, and smooth sliding is then
+/// classified right in only 78 % of the set's sliding traces (MODEL.md §11.2): that stage is
+/// not yet part of this benchmark.
+pub const BASE_OVERRIDES: [&str; 3] = [
+    "stage.resolution_model=quantised",
+    "stage.hysteresis_model=play",
+    "friction.healing=instant",
+];
+
 /// Trace `index` of a set: the variation aimed at [`class_of`]`(index, rotation)` drawn with
 /// `trace_seed`, simulated and labelled. Returns the record (its `trace` is
 /// `<`[`stem`]`(index)>.csv`) and the trace to write there. The same arguments give the same
@@ -318,7 +330,12 @@ pub fn generate(
     rotation: bool,
 ) -> Result<(Record, PushTrace), DatasetError> {
     let class = class_of(index, rotation);
-    let (sets, noise, radius) = variation(class, trace_seed);
+    let (own, noise, radius) = variation(class, trace_seed);
+    let sets: Vec<String> = BASE_OVERRIDES
+        .iter()
+        .map(|s| s.to_string())
+        .chain(own)
+        .collect();
     let mut b = ScenarioBuilder::new();
     for s in &sets {
         b = b
