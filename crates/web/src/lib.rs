@@ -265,13 +265,23 @@ async fn asset(file: String) -> Response {
             format!("no asset `{}`", truncate(&file)),
         );
     };
-    let mime = match file.rsplit('.').next() {
+    let mime = mime_of(&file);
+    ([(header::CONTENT_TYPE, mime)], content.data.into_owned()).into_response()
+}
+
+/// The content type of an asset or a run file, by its extension.
+fn mime_of(file: &str) -> &'static str {
+    match file.rsplit('.').next() {
         Some("html") => "text/html; charset=utf-8",
         Some("js") => "text/javascript; charset=utf-8",
         Some("css") => "text/css; charset=utf-8",
+        Some("json") => "application/json",
+        Some("csv") => "text/csv; charset=utf-8",
+        Some("md") => "text/markdown; charset=utf-8",
+        Some("svg") => "image/svg+xml",
+        Some("png") => "image/png",
         _ => "application/octet-stream",
-    };
-    ([(header::CONTENT_TYPE, mime)], content.data.into_owned()).into_response()
+    }
 }
 
 async fn get_state(State(app): State<Shared>) -> Response {
@@ -510,14 +520,7 @@ async fn get_run_file(
     };
     match tokio::fs::read(&path).await {
         Ok(bytes) => {
-            let mime = match file.rsplit('.').next() {
-                Some("json") => "application/json",
-                Some("csv") => "text/csv; charset=utf-8",
-                Some("md") => "text/markdown; charset=utf-8",
-                Some("svg") => "image/svg+xml",
-                Some("png") => "image/png",
-                _ => "application/octet-stream",
-            };
+            let mime = mime_of(&file);
             (
                 [
                     (header::CONTENT_TYPE, mime.to_string()),
