@@ -14,11 +14,13 @@
 //! step and a run resumes from it without redoing finished legs.
 
 use nanopush_controller::task::{
-    Outcome, ParticleSelector, PushSpec, TaskError, TaskReport, TaskRequest, run_task_with,
+    KeepClear, Looks, Outcome, ParticleSelector, PushSpec, TaskError, TaskReport, TaskRequest,
+    find_particle, run_task_with,
 };
 use nanopush_controller::{ControllerParams, Phase, Probe};
 use nanopush_image::{DetectOptions, Particle, detect};
 use nanopush_instrument::{Instrument, InstrumentError, Scan, ScanRequest};
+use nanopush_physics::params::Locate;
 use serde::{Deserialize, Serialize};
 
 pub use nanopush_analysis::Predictor;
@@ -39,12 +41,7 @@ pub struct Frame {
 
 impl Frame {
     fn at(&self, centre: [f64; 2]) -> ScanRequest {
-        ScanRequest {
-            centre,
-            size: self.size_m,
-            pixels: self.pixels,
-            pixel_time: self.pixel_time_s,
-        }
+        ScanRequest::square(centre, self.size_m, self.pixels, self.pixel_time_s)
     }
 }
 
@@ -70,6 +67,9 @@ pub struct Settings {
     pub plan: PlanSettings,
     /// Assignment rule.
     pub order: Order,
+    /// How each task finds its particle and verifies its pushes (`controller.locate` of the
+    /// tasks): a local scan of a few lines, or the task's image.
+    pub locate: Locate,
 }
 
 /// What a task needs besides the plan: the push settings and the controller parameters.
@@ -413,11 +413,30 @@ pub fn next_step<I: Instrument>(
     let aim = progress.command_offset(t + progress.push_delay_s, s);
     let commanded = [goal[0] - aim[0], goal[1] - aim[1]];
     let request = TaskRequest {
-        particle: ParticleSelector::Position([before[0] - sel[0], before[1] - sel[1]]),
+        particle: ParticleSelector::Near {
+            position_m: [before[0] - sel[0], before[1] - sel[1]],
+            height_m: 2.0 * progress.bodies[i].radius,
+        },
         target: commanded,
         push: ctx.push,
+        // the other particles where the plan frame puts them now (stage frame at the push),
+        // grown by the plan's margin: a retry that would sweep one ends the task instead
+        keep_clear: progress
+            .bodies
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != i)
+            .map(|(_, b)| KeepClear {
+                centre_m: [b.position[0] - aim[0], b.position[1] - aim[1]],
+                radius_m: b.radius + s.plan.margin,
+            })
+            .collect(),
     };
-    let task = run_task_with(inst, &request, ctx.controller, ctx.predictor);
+    let controller = ControllerParams {
+        locate: s.locate,
+        ..ctx.controller.clone()
+    };
+    let task = run_task_with(inst, &request, &controller, ctx.predictor);
     let (report, after_stage) = match task {
         Ok(r) => {
             let f = r.final_particle_m.map(|q| {
@@ -545,6 +564,50 @@ pub fn next_step<I: Instrument>(
         progress.corrections = 0;
     }
     Ok(Some((step, report)))
+}
+
+/// Looks again at the particle assigned to every target, the way the tasks look between
+/// pushes (`locate` of the settings: a local scan of a few lines where the filter puts it, an
+/// image when the lines cannot decide): its position in the plan frame (the detection
+/// brought back by the drift offset at the frame's middle time), or `None` when it is not
+/// found. The survey a driver's assembly is scored on: each look is as precise as a task's
+/// verification, where an overview's 100 nm pixels are not.
+pub fn survey<I: Instrument>(
+    inst: &mut I,
+    progress: &Progress,
+    ctx: &TaskContext<'_>,
+    s: &Settings,
+) -> Result<Survey, AssemblyError> {
+    let controller = ControllerParams {
+        locate: s.locate,
+        ..ctx.controller.clone()
+    };
+    let mut looks = Looks::default();
+    let mut found = Vec::with_capacity(progress.plan.assignment.len());
+    for &b in &progress.plan.assignment {
+        let body = progress.bodies[b];
+        let o = progress.filter.offset_at(inst.now());
+        let at = [body.position[0] - o[0], body.position[1] - o[1]];
+        let (scan, q, l) = find_particle(inst, &controller, at, 2.0 * body.radius)?;
+        looks.line_scans += l.line_scans;
+        looks.undecided_line_scans += l.undecided_line_scans;
+        looks.images += l.images;
+        let o = progress.filter.offset_at(0.5 * (scan.t_start + scan.t_end));
+        found.push(q.map(|q| [q.x + o[0], q.y + o[1]]));
+    }
+    Ok(Survey {
+        found_m: found,
+        looks,
+    })
+}
+
+/// What [`survey`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Survey {
+    /// Per target, its particle in the plan frame (x, y, m), or `None` when not found.
+    pub found_m: Vec<Option<[f64; 2]>>,
+    /// The local scans and images it took.
+    pub looks: Looks,
 }
 
 /// The placement of every target as the assembly believes it (plan frame): (target, particle,

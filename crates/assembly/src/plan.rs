@@ -21,6 +21,8 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use nanopush_controller::plan::segment_distance;
+
 /// A particle as the plan sees it (stage coordinates of the plan frame, m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Body {
@@ -164,18 +166,6 @@ pub enum PlanError {
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
-/// Distance from c to the segment [a, b], m.
-pub fn segment_distance(c: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let l2 = d[0] * d[0] + d[1] * d[1];
-    let t = if l2 > 0.0 {
-        (((c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    dist(c, [a[0] + t * d[0], a[1] + t * d[1]])
 }
 
 /// The approach point A of a push of a particle of radius `radius` from `p` toward `q`, m.

@@ -39,6 +39,6 @@ pub use plan::{Plan, PushHeight, plan};
 pub use probe::{Phase, Probe, Sample};
 pub use push::{ContactOutcome, PushEnd, PushReport, PushSettings, ZControl, find_contact, push};
 pub use task::{
-    Attempt, Outcome, ParticleSelector, PushSpec, TaskError, TaskReport, TaskRequest, run_task,
-    run_task_observed, safety_limits,
+    Attempt, Looks, Outcome, ParticleSelector, PushSpec, TaskError, TaskReport, TaskRequest,
+    find_particle, run_task, run_task_observed, safety_limits,
 };

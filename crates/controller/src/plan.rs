@@ -103,6 +103,18 @@ pub fn plan(
     })
 }
 
+/// Distance from the point c to the segment [a, b] (x, y in m), m.
+pub fn segment_distance(c: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let l2 = d[0] * d[0] + d[1] * d[1];
+    let t = if l2 > 0.0 {
+        (((c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (c[0] - a[0] - t * d[0]).hypot(c[1] - a[1] - t * d[1])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

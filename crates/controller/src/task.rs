@@ -2,16 +2,18 @@
 //! (MODEL.md §5.3, §8).
 
 use nanopush_control::{Adaptation, ForceLaw};
-use nanopush_image::{DetectOptions, Particle, detect};
+use nanopush_image::{DetectOptions, Particle, detect, locate_in_lines};
 use nanopush_instrument::{
     Capabilities, Instrument, InstrumentError, Range, Scan, ScanRequest, check_target,
 };
-use nanopush_physics::params::{ControllerParams, ForceLawKind, PushGeometry, Setup, Strategy};
+use nanopush_physics::params::{
+    ControllerParams, ForceLawKind, Locate, PushGeometry, Setup, Strategy,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::observe::{PushStart, TaskObserver, Unobserved};
 use crate::park::{Park, ParkError, ParkSettings, auto_park};
-use crate::plan::{PushHeight, plan};
+use crate::plan::{PushHeight, plan, segment_distance};
 use crate::probe::{Phase, Probe, Sample};
 use crate::push::{
     ContactOutcome, PushEnd, PushReport, PushSettings, ZControl, find_contact, push_observed,
@@ -26,6 +28,28 @@ pub enum ParticleSelector {
     Position([f64; 2]),
     /// The detection with this index (raster order of `nanopush_image::detect`).
     Index(usize),
+    /// A particle the caller has seen: apex height `height_m` (m, 2R), expected at
+    /// `position_m` (stage x, y, m). Selected as [`ParticleSelector::Position`]; with
+    /// `controller.locate = "lines"` a local scan of a few lines finds it, and the image is
+    /// taken only when the lines cannot decide.
+    Near {
+        /// Expected stage position x, y, m.
+        position_m: [f64; 2],
+        /// Apex height above the substrate, m.
+        height_m: f64,
+    },
+}
+
+impl ParticleSelector {
+    /// The position a particle is selected near, m, if the selector has one.
+    fn position(&self) -> Option<[f64; 2]> {
+        match *self {
+            ParticleSelector::Position(at) | ParticleSelector::Near { position_m: at, .. } => {
+                Some(at)
+            }
+            ParticleSelector::Index(_) => None,
+        }
+    }
 }
 
 /// The push settings a task takes from the scenario's `[push]` and `[simulation]` sections.
@@ -91,8 +115,18 @@ impl PushSpec {
     }
 }
 
-/// A pushing task.
+/// A disc a push must keep clear of (another particle the caller knows, its radius grown
+/// by the caller's margin), stage coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct KeepClear {
+    /// Centre x, y, m.
+    pub centre_m: [f64; 2],
+    /// Radius, m.
+    pub radius_m: f64,
+}
+
+/// A pushing task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TaskRequest {
     /// The particle to push.
     pub particle: ParticleSelector,
@@ -100,6 +134,11 @@ pub struct TaskRequest {
     pub target: [f64; 2],
     /// How to push.
     pub push: PushSpec,
+    /// Discs no push of the task may sweep: before each push, the particle's path P → T must
+    /// stay R_est from each, and the tip's approach A → P r_tip from each; otherwise the task
+    /// ends [`Outcome::Blocked`] without pushing (empty: no check).
+    #[serde(default)]
+    pub keep_clear: Vec<KeepClear>,
 }
 
 /// How a task ended (each a clear, reported outcome).
@@ -126,6 +165,9 @@ pub enum Outcome {
     TimeLimit,
     /// The particle was not found again in a later image.
     LostParticle,
+    /// The next push from where the particle is would sweep a disc of
+    /// [`TaskRequest::keep_clear`] (the particle or the tip): nothing more was pushed.
+    Blocked,
 }
 
 /// One push attempt.
@@ -184,8 +226,10 @@ pub struct TaskReport {
     pub trace: Vec<Sample>,
     /// The first image.
     pub initial_scan: Scan,
-    /// The last image.
+    /// The last image (or local scan of a few lines).
     pub final_scan: Scan,
+    /// How the task looked for its particle: local scans of a few lines and images.
+    pub looks: Looks,
 }
 
 /// Why a task could not run (nothing to report).
@@ -277,30 +321,6 @@ impl Ctx<'_> {
         ParkSettings::from_params(self.p, &self.caps)
     }
 
-    fn scan_at<I: Instrument>(
-        &self,
-        probe: &mut Probe<'_, I>,
-        centre: [f64; 2],
-    ) -> Result<(Scan, Vec<Particle>), InstrumentError> {
-        let size = self.p.image_size;
-        let c = [0, 1].map(|i| {
-            let r = self.caps.stage_range[i];
-            centre[i].clamp(
-                r.min + size / 2.0,
-                (r.max - size / 2.0).max(r.min + size / 2.0),
-            )
-        });
-        let req = ScanRequest {
-            centre: c,
-            size,
-            pixels: self.p.image_pixels as usize,
-            pixel_time: self.p.image_pixel_time,
-        };
-        let scan = probe.scan(&req)?;
-        let found = detect(&scan.map, &DetectOptions::default());
-        Ok((scan, found))
-    }
-
     fn travel<I: Instrument>(
         &self,
         probe: &mut Probe<'_, I>,
@@ -315,6 +335,119 @@ impl Ctx<'_> {
         )?;
         Ok(())
     }
+}
+
+/// How a task (or a caller of [`find_particle`]) has looked for its particle.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Looks {
+    /// Local scans of a few lines (`controller.locate = "lines"`).
+    pub line_scans: u32,
+    /// Those that could not decide (an image followed each).
+    pub undecided_line_scans: u32,
+    /// Images of `controller.image_size`.
+    pub images: u32,
+}
+
+/// `centre` (stage x, y, m) moved the least so that a frame of `size` (m) lies inside the
+/// stage range.
+fn inside(caps: &Capabilities, centre: [f64; 2], size: [f64; 2]) -> [f64; 2] {
+    [0, 1].map(|i| {
+        let r = caps.stage_range[i];
+        let half = size[i] / 2.0;
+        centre[i].clamp(r.min + half, (r.max - half).max(r.min + half))
+    })
+}
+
+/// Finds the particle expected at `seen` = (stage x, y in m; apex height in m): with
+/// `controller.locate = "lines"` by a local scan of `controller.line_scan_*` there
+/// ([`locate_in_lines`]), accepted when it locates a particle within 2·R_est + 100 nm of the
+/// position; otherwise, or when the lines cannot decide, by a `controller.image_*` image
+/// centred at `image_centre` (each clamped into the stage range) and `pick` on its
+/// detections. `scan` takes the frames. Returns the last scan, the particle and the
+/// detections it was picked from.
+fn look(
+    p: &ControllerParams,
+    caps: &Capabilities,
+    scan: &mut dyn FnMut(&ScanRequest) -> Result<Scan, InstrumentError>,
+    looks: &mut Looks,
+    seen: Option<([f64; 2], f64)>,
+    image_centre: [f64; 2],
+    pick: impl FnOnce(&[Particle]) -> Option<Particle>,
+) -> Result<(Scan, Option<Particle>, Vec<Particle>), InstrumentError> {
+    if let (Locate::Lines, Some((at, height))) = (p.locate, seen) {
+        let size = p.line_scan_size;
+        let frame = scan(&ScanRequest {
+            centre: inside(caps, at, size),
+            size,
+            pixels: p.line_scan_pixels.map(|n| n as usize),
+            pixel_time: p.image_pixel_time,
+        })?;
+        looks.line_scans += 1;
+        let found = locate_in_lines(&frame.map, height).map(|l| l.particle());
+        match found.ok().and_then(|q| nearest(&[q], at, 0.0)) {
+            Some(q) => return Ok((frame, Some(q), vec![q])),
+            None => looks.undecided_line_scans += 1,
+        }
+    }
+    let size = p.image_size;
+    let frame = scan(&ScanRequest::square(
+        inside(caps, image_centre, [size; 2]),
+        size,
+        p.image_pixels as usize,
+        p.image_pixel_time,
+    ))?;
+    looks.images += 1;
+    let found = detect(&frame.map, &DetectOptions::default());
+    let chosen = pick(&found);
+    Ok((frame, chosen, found))
+}
+
+impl Ctx<'_> {
+    /// [`look`] through the task's probe.
+    fn look<I: Instrument>(
+        &self,
+        probe: &mut Probe<'_, I>,
+        looks: &mut Looks,
+        seen: Option<([f64; 2], f64)>,
+        image_centre: [f64; 2],
+        pick: impl FnOnce(&[Particle]) -> Option<Particle>,
+    ) -> Result<(Scan, Option<Particle>, Vec<Particle>), InstrumentError> {
+        look(
+            self.p,
+            &self.caps,
+            &mut |r| probe.scan(r),
+            looks,
+            seen,
+            image_centre,
+            pick,
+        )
+    }
+}
+
+/// Finds a particle of apex height `height_m` (m) expected at `at_m` (stage x, y, m) the way a
+/// task does between its pushes: a local scan of a few lines with `controller.locate =
+/// "lines"`, the image when the lines cannot decide (or with `locate = "image"`), and the
+/// detection nearest `at_m` within 2·R_est + 100 nm. Call it from a safe height: the scans
+/// leave the tip at their frame centre (see [`Instrument::scan`]). Returns the last scan, the
+/// particle if found, and the looks it took.
+pub fn find_particle<I: Instrument>(
+    inst: &mut I,
+    p: &ControllerParams,
+    at_m: [f64; 2],
+    height_m: f64,
+) -> Result<(Scan, Option<Particle>, Looks), InstrumentError> {
+    let caps = inst.capabilities();
+    let mut looks = Looks::default();
+    let (frame, found, _) = look(
+        p,
+        &caps,
+        &mut |r| inst.scan(r),
+        &mut looks,
+        Some((at_m, height_m)),
+        at_m,
+        |found| nearest(found, at_m, 0.0),
+    )?;
+    Ok((frame, found, looks))
 }
 
 fn nearest(found: &[Particle], at: [f64; 2], gate: f64) -> Option<Particle> {
@@ -373,10 +506,15 @@ fn check_request(
             "a finite, nonzero N/m",
         );
     }
-    if let ParticleSelector::Position(at) = req.particle
+    if let Some(at) = req.particle.position()
         && !(at[0].is_finite() && at[1].is_finite())
     {
         return bad("particle position", at[0] + at[1], "finite m");
+    }
+    if let ParticleSelector::Near { height_m, .. } = req.particle
+        && !(height_m.is_finite() && height_m > 0.0)
+    {
+        return bad("particle height", height_m, "a finite length > 0 m");
     }
     Ok(())
 }
@@ -442,35 +580,42 @@ pub fn run_task_observed<I: Instrument>(
     let mut probe = Probe::start(inst, spec.interval)?;
     let mut parks = vec![auto_park(&mut probe, &ctx.park_settings())?];
     let here = [probe.setpoint[0], probe.setpoint[1]];
-    let centre = match req.particle {
-        ParticleSelector::Position(at) => at,
-        ParticleSelector::Index(_) => here,
+    let mut looks = Looks::default();
+    let seen = match req.particle {
+        ParticleSelector::Near {
+            position_m,
+            height_m,
+        } => Some((position_m, height_m)),
+        _ => None,
     };
-    let (initial_scan, found) = ctx.scan_at(&mut probe, centre)?;
-    let chosen = match req.particle {
-        ParticleSelector::Position(at) => nearest(&found, at, 0.0),
-        ParticleSelector::Index(i) => found.get(i).copied(),
-    }
-    .ok_or_else(|| TaskError::ParticleNotFound {
+    let centre = req.particle.position().unwrap_or(here);
+    let (initial_scan, chosen, found) =
+        ctx.look(&mut probe, &mut looks, seen, centre, |found| {
+            match req.particle {
+                ParticleSelector::Index(i) => found.get(i).copied(),
+                _ => nearest(found, centre, 0.0),
+            }
+        })?;
+    let chosen = chosen.ok_or_else(|| TaskError::ParticleNotFound {
         selector: match req.particle {
-            ParticleSelector::Position(at) => format!("near ({:e}, {:e}) m", at[0], at[1]),
             ParticleSelector::Index(i) => format!("#{i}"),
+            _ => format!("near ({:e}, {:e}) m", centre[0], centre[1]),
         },
         found: found.len(),
         detail: match req.particle {
-            ParticleSelector::Position(at) => nearest(&found, at, f64::INFINITY)
+            ParticleSelector::Index(_) => "; indices start at 0".to_string(),
+            _ => nearest(&found, centre, f64::INFINITY)
                 .map(|p| {
                     format!(
                         "; the nearest at ({:.4e}, {:.4e}) m is {:.0} nm away, and a particle is \
                          selected within 2·R_est + 100 nm = {:.0} nm of the position",
                         p.x,
                         p.y,
-                        (p.x - at[0]).hypot(p.y - at[1]) * 1e9,
+                        (p.x - centre[0]).hypot(p.y - centre[1]) * 1e9,
                         (2.0 * p.radius + 100e-9) * 1e9
                     )
                 })
                 .unwrap_or_default(),
-            ParticleSelector::Index(_) => "; indices start at 0".to_string(),
         },
     })?;
     let initial = [chosen.x, chosen.y, chosen.radius];
@@ -495,6 +640,13 @@ pub fn run_task_observed<I: Instrument>(
         let Some(pl) = plan(pos, req.target, big_r, r_tip, spec.clearance, theta0) else {
             break Outcome::Success;
         };
+        let sweeps = |k: &KeepClear| {
+            segment_distance(k.centre_m, pos, req.target) < big_r + k.radius_m
+                || segment_distance(k.centre_m, pl.start_m, pos) < r_tip + k.radius_m
+        };
+        if req.keep_clear.iter().any(sweeps) {
+            break Outcome::Blocked;
+        }
         let last_park = *parks.last().unwrap_or(&parks[0]);
         let z_guess = last_park.substrate_z_m + spec.height.height(big_r, r_tip);
         for (what, pt) in [("start point A", pl.start_m), ("target", req.target)] {
@@ -644,8 +796,6 @@ pub fn run_task_observed<I: Instrument>(
             0.5 * (pos[0] + req.target[0]),
             0.5 * (pos[1] + req.target[1]),
         ];
-        let (scan, found) = ctx.scan_at(&mut probe, mid)?;
-        final_scan = scan;
         let expected = match report {
             // the predictive display, when the model gave one
             Some(PushReport {
@@ -666,7 +816,14 @@ pub fn run_task_observed<I: Instrument>(
             }
             None => pos,
         };
-        let again = nearest(&found, expected, 0.0);
+        let (scan, again, _) = ctx.look(
+            &mut probe,
+            &mut looks,
+            Some((expected, current.height)),
+            mid,
+            |found| nearest(found, expected, 0.0),
+        )?;
+        final_scan = scan;
         attempt.found_m = again.map(|q| [q.x, q.y]);
         attempts.push(attempt);
         let Some(again) = again else {
@@ -731,6 +888,7 @@ pub fn run_task_observed<I: Instrument>(
         trace: probe.trace,
         initial_scan,
         final_scan,
+        looks,
     })
 }
 

@@ -97,6 +97,7 @@ fn request(d: &Double, strategy: Strategy, target: [f64; 2]) -> TaskRequest {
         particle: ParticleSelector::Position([pt[0] + 20e-9, pt[1] - 15e-9]),
         target,
         push: spec(strategy),
+        keep_clear: Vec::new(),
     }
 }
 
@@ -437,6 +438,7 @@ fn particle_not_where_the_image_says_gives_no_contact() {
         particle: ParticleSelector::Position([imaged[0], imaged[1] + 600e-9]),
         target: [imaged[0] + 0.8e-6, imaged[1] + 600e-9],
         push: spec(Strategy::Height),
+        keep_clear: Vec::new(),
     };
     let mut inst = guarded(d, &p);
     let r = run_task(&mut inst, &req, &p).unwrap();
@@ -446,6 +448,49 @@ fn particle_not_where_the_image_says_gives_no_contact() {
         ContactOutcome::NoContact { .. }
     ));
     assert_eq!(inst.inner().particle().unwrap(), imaged);
+}
+
+/// A disc the caller keeps clear lies across the push path (the particle would sweep it) or
+/// under the tip's approach: the task ends `Blocked` before any push, and the particle has not
+/// moved; a disc beside both paths changes nothing.
+#[test]
+fn a_push_that_would_sweep_a_kept_clear_disc_is_not_made() {
+    use nanopush_controller::task::KeepClear;
+    let p = params();
+    // (case, disc centre along û from P in units of |PT| and in m, aside in m, radius in m)
+    for (name, along_frac, along_m, aside_m, radius_m, blocked) in [
+        // halfway along P → T, 400 nm aside: 400 nm < R + 250 nm = 492 nm
+        ("on the particle's path", 0.5, 0.0, 400e-9, 250e-9, true),
+        // 420 nm behind P, 58 nm from A = P − (R + r + ε)·û = P − 362 nm·û: clear of the
+        // particle (420 nm > R + 100 nm) but not of the tip (58 nm < r + 100 nm)
+        ("under the tip's approach", 0.0, -420e-9, 0.0, 100e-9, true),
+        // 800 nm aside of the path
+        ("beside both", 0.5, 0.0, 800e-9, 250e-9, false),
+    ] {
+        let d = Double::reference();
+        let pt = d.particle().unwrap();
+        let mut req = request(&d, Strategy::Height, TARGET);
+        let (dx, dy) = (TARGET[0] - pt[0], TARGET[1] - pt[1]);
+        let l = dx.hypot(dy);
+        let (u, n) = ([dx / l, dy / l], [-dy / l, dx / l]);
+        let along = along_frac * l + along_m;
+        req.keep_clear = vec![KeepClear {
+            centre_m: [
+                pt[0] + along * u[0] + aside_m * n[0],
+                pt[1] + along * u[1] + aside_m * n[1],
+            ],
+            radius_m,
+        }];
+        let mut inst = guarded(d, &p);
+        let r = run_task(&mut inst, &req, &p).unwrap();
+        if blocked {
+            assert_eq!(r.outcome, Outcome::Blocked, "{name}");
+            assert!(r.attempts.is_empty(), "{name}");
+            assert_eq!(inst.inner().particle().unwrap(), pt, "{name}");
+        } else {
+            assert_eq!(r.outcome, Outcome::Success, "{name}: {:?}", r.attempts);
+        }
+    }
 }
 
 /// A target outside the 0–100 µm stage range is refused before any command reaches the

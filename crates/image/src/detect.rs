@@ -1,8 +1,8 @@
 //! Particle detection in a height map, above a local background (MODEL.md §10.2–10.4).
 
 mod background;
-mod cap_fit;
-mod segment;
+pub(crate) mod cap_fit;
+pub(crate) mod segment;
 
 use rayon::prelude::*;
 

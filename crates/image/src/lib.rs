@@ -13,6 +13,8 @@
 //! - [`mod@detect`]: a local background (grey-scale opening), segmentation (prominence,
 //!   threshold or watershed), sub-pixel centres (cap fit or
 //!   centroid), size from height.
+//! - [`locate`]: one particle in a local scan of a few lines (the cap fit across lines),
+//!   or why the scan cannot decide.
 //! - [`mod@score`]: matching detections to ground truth (Hungarian assignment) and error metrics.
 //!
 //! All lengths are metres; heights are metres above the substrate plane.
@@ -26,6 +28,7 @@
 pub mod detect;
 pub mod height_map;
 pub mod level;
+pub mod locate;
 pub mod morphology;
 pub mod score;
 pub mod tip;
@@ -35,6 +38,7 @@ pub use detect::{
 };
 pub use height_map::HeightMap;
 pub use level::{Plane, background_plane, level_plane, level_rows, remove_line_offsets};
+pub use locate::{Located, Undecided, locate_in_lines};
 pub use morphology::{dilate, erode, true_surface};
 pub use score::{Score, score};
 pub use tip::{Kernel, Tip};

@@ -144,7 +144,7 @@ pub trait Instrument {
     fn advance(&mut self, dt: f64) -> Result<Reading, InstrumentError>;
 
     /// Records a tapping-mode image ([`ScanRequest`]). Takes instrument time (about
-    /// 2·N²·pixel_time). The instrument engages and disengages its amplitude feedback itself;
+    /// 2·N_x·N_y·pixel_time). The instrument engages and disengages its amplitude feedback itself;
     /// afterwards the stage set-point is the request's centre in x–y and the z it had before
     /// the scan, so call it from a safe height (the park height). The image carries no
     /// ground truth.
@@ -282,10 +282,7 @@ mod test_double {
             request.check(&self.capabilities())?;
             let t_start = self.t;
             self.t += request.duration();
-            let n = request.pixels;
-            let mut map = nanopush_image::HeightMap::filled(n, n, request.size, request.size, 0.0);
-            map.xoff = request.centre[0] - request.size / 2.0;
-            map.yoff = request.centre[1] - request.size / 2.0;
+            let map = request.blank_map(0.0);
             self.target = [request.centre[0], request.centre[1], self.target[2]];
             Ok(Scan {
                 request: *request,

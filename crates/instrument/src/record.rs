@@ -34,11 +34,13 @@ impl Call {
             ),
             Call::Advance { dt_s } => format!("advance({dt_s:e} s)"),
             Call::Scan { request } => format!(
-                "scan(centre [{:e}, {:e}] m, size {:e} m, {} px, {:e} s/px)",
+                "scan(centre [{:e}, {:e}] m, size {:e} × {:e} m, {} px × {} lines, {:e} s/px)",
                 request.centre[0],
                 request.centre[1],
-                request.size,
-                request.pixels,
+                request.size[0],
+                request.size[1],
+                request.pixels[0],
+                request.pixels[1],
                 request.pixel_time
             ),
         }
@@ -331,12 +333,7 @@ mod tests {
             out.push(inst.set_stage_target([1e-5, 2e-5, z]).map(|_| "ok".into()));
             out.push(inst.advance(1e-2).map(|r| format!("{r:?}")));
         }
-        let req = ScanRequest {
-            centre: [1e-5, 2e-5],
-            size: 1e-6,
-            pixels: 8,
-            pixel_time: 1e-3,
-        };
+        let req = ScanRequest::square([1e-5, 2e-5], 1e-6, 8, 1e-3);
         out.push(inst.scan(&req).map(|s| format!("{s:?}")));
         out.push(inst.advance(-1.0).map(|r| format!("{r:?}")));
         out

@@ -45,8 +45,9 @@ pub struct AssembleOptions {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AssemblyReport {
     /// What the errors are measured on: `ground_truth` (the simulated AFM) or
-    /// `final_overview` (a driver: the particles the last overview shows, brought to the plan
-    /// frame by the drift estimate).
+    /// `final_local_scans` (a driver: each assigned particle found again by a local scan the
+    /// way the tasks verify, brought to the plan frame by the drift estimate), or
+    /// `controller_estimate` (a driver's run that was stopped).
     pub scored_on: String,
     /// The pattern as given.
     pub pattern: String,
@@ -148,6 +149,7 @@ pub fn settings(setup: &Setup, compensate: bool, order: Order) -> Settings {
             tolerance: a.tolerance,
         },
         order,
+        locate: a.locate,
     }
 }
 
@@ -499,9 +501,10 @@ fn write_frame(
 /// Runs (or resumes, from `progress.json`) an assembly on `inst`, an instrument nanopush does
 /// not simulate (a driver such as the Nanonis one), in `dir`, behind the scenario's safety
 /// limits: the plan, steps and files of [`run`] (no `sim_state.json`: the instrument keeps its
-/// own state). Without a ground truth, `report.json` is scored on a final overview image
-/// (`scored_on = final_overview`), or, when `stop` ended the run, on where the controller last
-/// saw each particle (`controller_estimate`).
+/// own state). Without a ground truth, `report.json` is scored on a final local scan of each
+/// target's particle ([`nanopush_assembly::execute::survey`], `scored_on =
+/// final_local_scans`; the overview after them is the `after` image), or, when `stop` ended
+/// the run, on where the controller last saw each particle (`controller_estimate`).
 pub fn run_on(
     inst: &mut dyn Instrument,
     setup: &Setup,
@@ -558,9 +561,16 @@ pub fn run_on(
             .collect();
         report_of(&errors, &progress, opts, setup, true, "controller_estimate")
     } else {
-        let (after, found) = nanopush_assembly::overview(&mut inst, &s)?;
+        let survey = nanopush_assembly::execute::survey(&mut inst, &progress, &ctx, &s)?;
+        let errors: Vec<[f64; 2]> = survey
+            .found_m
+            .iter()
+            .zip(&progress.targets_m)
+            .map(|(q, t)| q.map_or([f64::NAN; 2], |q| [q[0] - t[0], q[1] - t[1]]))
+            .collect();
+        let (after, _) = nanopush_assembly::overview(&mut inst, &s)?;
         crate::task::write_scan(&after, &dir.join("after"), "after the assembly")?;
-        score_on_image(&after, &found, &progress, opts, setup, false)
+        report_of(&errors, &progress, opts, setup, false, "final_local_scans")
     };
     end(dir, &progress, setup, report)
 }
@@ -606,53 +616,6 @@ fn score(
     r.drift_true_m_per_s = Some(v);
     r.disturbed = Some(state.disturbed);
     r
-}
-
-/// Scores an assembly on a driver on its final overview: each target's error is the offset of
-/// the nearest particle the image shows, brought to the plan frame by the drift filter's
-/// offset at the time its row was imaged (NaN without a particle within 2R + 100 nm).
-fn score_on_image(
-    scan: &nanopush_instrument::Scan,
-    found: &[nanopush_image::Particle],
-    progress: &Progress,
-    opts: &AssembleOptions,
-    setup: &Setup,
-    interrupted: bool,
-) -> AssemblyReport {
-    // a substrate point at plan position p appears at stage p − Δd(t) (the filter tracks Δd
-    // whether or not the commands were corrected by it); the slow axis steps +y, so a row at
-    // y was imaged at t_start + (y − y₀)/S of the frame
-    let plan_of = |p: &nanopush_image::Particle| {
-        let f = ((p.y - scan.map.yoff) / scan.map.yreal).clamp(0.0, 1.0);
-        let o = progress
-            .filter
-            .offset_at(scan.t_start + f * (scan.t_end - scan.t_start));
-        [p.x + o[0], p.y + o[1]]
-    };
-    let gate = 2.0 * setup.particle.radius + 100e-9;
-    let errors: Vec<[f64; 2]> = progress
-        .targets_m
-        .iter()
-        .map(|tgt| {
-            found
-                .iter()
-                .map(|p| {
-                    let q = plan_of(p);
-                    [q[0] - tgt[0], q[1] - tgt[1]]
-                })
-                .min_by(|a, b| a[0].hypot(a[1]).total_cmp(&b[0].hypot(b[1])))
-                .filter(|e| e[0].hypot(e[1]) <= gate)
-                .unwrap_or([f64::NAN; 2])
-        })
-        .collect();
-    report_of(
-        &errors,
-        progress,
-        opts,
-        setup,
-        interrupted,
-        "final_overview",
-    )
 }
 
 /// The report of per-target error vectors (m; NaN for a target without its particle).

@@ -211,17 +211,20 @@ fn the_vendors_python_client_reads_the_simulated_afm() {
             .unwrap()
             .contains("unknown command `Foo.Bar`")
     );
-    // the frame: 32 × 32 of the Z channel, pixel for pixel the simulated image (the mean of
-    // its trace and retrace, as the instrument delivers it) through f32
+    // the frame: 8 lines of 32 pixels of the Z channel (a local scan of a few lines), pixel
+    // for pixel the simulated image (the mean of its trace and retrace, as the instrument
+    // delivers it) through f32, over the asked 1 µm × 0.25 µm
     assert_eq!(out["timed_out"], 0);
     let frame = &out["frame"];
     assert_eq!(frame["name"], "Z (m)");
     assert_eq!(
         (frame["rows"].as_i64(), frame["cols"].as_i64()),
-        (Some(32), Some(32))
+        (Some(8), Some(32))
     );
     let scan = afm.scans().last().expect("a scan");
-    for i in 0..32 {
+    assert_eq!((scan.trace.xres, scan.trace.yres), (32, 8));
+    assert!((scan.trace.xreal - 1e-6).abs() < 1e-12 && (scan.trace.yreal - 0.25e-6).abs() < 1e-12);
+    for i in 0..8 {
         for j in 0..32 {
             let want = 0.5 * (scan.trace.data[i * 32 + j] + scan.retrace.data[i * 32 + j]);
             let got = num(&frame["data"][i][j]);
@@ -262,7 +265,7 @@ fn the_documented_driver_configuration_reads() {
 }
 
 /// An assembly over TCP: the driver builds a two-target pattern on the served instrument's
-/// own random layout, scores it on its final overview, and the served instrument's ground
+/// own random layout, scores it on a final local scan of each target, and the served instrument's ground
 /// truth (which the driver never sees) puts a particle on each target.
 #[test]
 fn an_assembly_over_tcp_fills_its_targets_on_the_served_instrument() {
@@ -296,12 +299,12 @@ fn an_assembly_over_tcp_fills_its_targets_on_the_served_instrument() {
     });
     let r = &done.report;
     eprintln!(
-        "over TCP: {} of {} placed, RMS {:.1} nm on the final overview",
+        "over TCP: {} of {} placed, RMS {:.1} nm on the final local scans",
         r.placed,
         r.requested,
         r.rms_error_m * 1e9
     );
-    assert_eq!(r.scored_on, "final_overview");
+    assert_eq!(r.scored_on, "final_local_scans");
     assert_eq!((r.placed, r.requested), (2, 2), "{r:?}");
     assert!(r.rms_error_m <= 20e-9, "{r:?}");
     assert_eq!((r.disturbed, r.drift_true_m_per_s), (None, None));

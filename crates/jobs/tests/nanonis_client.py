@@ -37,9 +37,9 @@ def main():
     values(nanonis.ZCtrl_OnOffSet(1))
     out["on"] = values(nanonis.ZCtrl_OnOffGet())[0]
     out["zpos_refusal_on"] = nanonis.ZCtrl_ZPosSet(out["z"])[0]
-    # a 32 x 32 frame of 1 um around the tip, 1 ms per pixel
-    values(nanonis.Scan_FrameSet(x, y, 1e-6, 1e-6, 0.0))
-    values(nanonis.Scan_BufferSet([32], 32, 32))
+    # a local scan of 32 pixels x 8 lines over 1 um x 0.25 um around the tip, 1 ms per pixel
+    values(nanonis.Scan_FrameSet(x, y, 1e-6, 0.25e-6, 0.0))
+    values(nanonis.Scan_BufferSet([32], 32, 8))
     values(nanonis.Scan_SpeedSet(1e-6 / 0.032, 1e-6 / 0.032, 0.032, 0.032, 2, 1.0))
     values(nanonis.Scan_Action(0, 1))
     timed_out, _, _ = values(nanonis.Scan_WaitEndOfScan(10000))

@@ -15,12 +15,11 @@
 //! **Time**: the instrument clock is the sum of the periods the driver asked for — one
 //! acquisition period per `advance` (a read with *wait for newest data* returns one to two
 //! periods after the call on a Nanonis, exactly one on the simulated server) and the nominal
-//! 2·N²·T_px of each frame. A real controller's acquisition period and TCP latency bound the
+//! 2·N_x·N_y·T_px of each frame. A real controller's acquisition period and TCP latency bound the
 //! shortest useful control interval; see `docs/NANONIS.md`.
 
 use crate::codec::{self, Body, CodecError, Fields, HEADER_LEN};
 use crate::signals;
-use nanopush_image::HeightMap;
 use nanopush_instrument::{
     Capabilities, Instrument, InstrumentError, Reading, Scan, ScanRequest, check_duration,
     check_target,
@@ -385,15 +384,15 @@ impl NanonisAfm {
         frame
             .f32(r.centre[0] as f32)
             .f32(r.centre[1] as f32)
-            .f32(r.size as f32)
-            .f32(r.size as f32)
+            .f32(r.size[0] as f32)
+            .f32(r.size[1] as f32)
             .f32(0.0);
         let mut buffer = Body::new();
-        let n = r.pixels as i32;
-        buffer.i32(1).i32(self.config.scan_channel).i32(n).i32(n);
-        let line = (r.pixels as f64 * r.pixel_time) as f32;
+        let [nx, ny] = r.pixels.map(|n| n as i32);
+        buffer.i32(1).i32(self.config.scan_channel).i32(nx).i32(ny);
+        let line = (r.pixels[0] as f64 * r.pixel_time) as f32;
         let mut speed = Body::new();
-        let v = (r.size / (r.pixels as f64 * r.pixel_time)) as f32;
+        let v = (r.size[0] / (r.pixels[0] as f64 * r.pixel_time)) as f32;
         speed.f32(v).f32(v).f32(line).f32(line).u16(2).f32(1.0);
         let buffer_get: Parse<'static> = Box::new(|f| {
             let n = f.count("number of channels")?;
@@ -547,11 +546,11 @@ impl Instrument for NanonisAfm {
         let replies = self.exchange(requests)?;
         self.sent = self.target.or(self.sent);
         let pixels = replies.get(buffer_get).cloned().unwrap_or_default();
-        let n = request.pixels as f64;
-        if pixels != [n, n] {
+        let [nx, ny] = request.pixels.map(|n| n as f64);
+        if pixels != [nx, ny] {
             let got = |i: usize| pixels.get(i).map_or("?".to_string(), |v| v.to_string());
             let message = format!(
-                "the Nanonis set the frame to {} pixels × {} lines for a request of {n} × {n}: \
+                "the Nanonis set the frame to {} pixels × {} lines for a request of {nx} × {ny}: \
                  its scan module coerces pixels to a multiple of 16; ask for a multiple of 16 \
                  (controller.image_pixels)",
                 got(0),
@@ -602,10 +601,11 @@ impl Instrument for NanonisAfm {
                 link_ok: true,
             }));
         }
-        if replies[3] != [n, n] {
+        if replies[3] != [ny, nx] {
             return Err(self.fail(Fault {
                 message: format!(
-                    "Scan.FrameDataGrab returned {:?} rows × columns for a {n}-pixel frame",
+                    "Scan.FrameDataGrab returned {:?} rows × columns for a frame of {nx} pixels \
+                     × {ny} lines",
                     replies[3]
                 ),
                 link_ok: true,
@@ -630,15 +630,7 @@ impl Instrument for NanonisAfm {
         }
         self.exchange(after)?;
         self.sent = self.target;
-        let mut map = HeightMap::filled(
-            request.pixels,
-            request.pixels,
-            request.size,
-            request.size,
-            0.0,
-        );
-        map.xoff = request.centre[0] - request.size / 2.0;
-        map.yoff = request.centre[1] - request.size / 2.0;
+        let mut map = request.blank_map(0.0);
         map.data = data.into_iter().map(f64::from).collect();
         Ok(Scan {
             request: *request,

@@ -29,8 +29,9 @@
 //!
 //! **Signals** ([`SIGNALS`]): the deflection in volts (the lever's normal force divided by
 //! [`ServerConfig::force_n_per_volt`]), X, Y, Z in m (the latest measured stage position) and
-//! the bias in V. **Frames**: square, unrotated, `Scan.BufferSet` pixels coerced to the
-//! nearest multiple of 16 as the Nanonis scan module does; `Scan.FrameDataGrab` gives the Z
+//! the bias in V. **Frames**: rectangular (width × height, pixels × lines), unrotated,
+//! `Scan.BufferSet` pixels coerced to the nearest multiple of 16 as the Nanonis scan module
+//! does (lines are kept); `Scan.FrameDataGrab` gives the Z
 //! channel's forward image in m, row 0 at the frame's lower edge (y = centre − height/2),
 //! rows in increasing y.
 
@@ -776,19 +777,14 @@ impl<I: Instrument> State<I> {
             );
         }
         let fr = &self.frame;
-        if fr.size[0] != fr.size[1] || fr.angle != 0.0 {
+        if fr.angle != 0.0 {
             return Err(format!(
-                "frame {:e} × {:e} m at {} deg: the simulated AFM scans square, unrotated frames",
+                "frame {:e} × {:e} m at {} deg: the simulated AFM scans unrotated frames \
+                 (angle 0)",
                 fr.size[0], fr.size[1], fr.angle
             ));
         }
         let b = &self.buffer;
-        if b.lines != b.pixels {
-            return Err(format!(
-                "{} pixels × {} lines: the simulated AFM scans square frames",
-                b.pixels, b.lines
-            ));
-        }
         if !b.channels.contains(&(Z as i32)) {
             return Err(format!(
                 "buffer channels {:?}: the simulated AFM records the Z channel ({Z}); include it",
@@ -797,8 +793,8 @@ impl<I: Instrument> State<I> {
         }
         let request = ScanRequest {
             centre: [f64::from(fr.centre[0]), f64::from(fr.centre[1])],
-            size: f64::from(fr.size[0]),
-            pixels: b.pixels as usize,
+            size: [f64::from(fr.size[0]), f64::from(fr.size[1])],
+            pixels: [b.pixels as usize, b.lines as usize],
             pixel_time: f64::from(self.speed.forward_time_per_line) / f64::from(b.pixels),
         };
         self.ensure_started()?;

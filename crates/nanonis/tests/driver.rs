@@ -60,12 +60,7 @@ fn a_frame_comes_back_pixel_for_pixel() {
     let (spring, scan) = with_server(Spring::at([0.0, 0.0, 52e-6]), |addr| {
         let mut afm = connect(addr);
         afm.advance(1e-3).unwrap();
-        let req = ScanRequest {
-            centre: [3e-6, -2e-6],
-            size: 2e-6,
-            pixels: 32,
-            pixel_time: 1e-3,
-        };
+        let req = ScanRequest::square([3e-6, -2e-6], 2e-6, 32, 1e-3);
         let scan = afm.scan(&req).unwrap();
         let after = afm.advance(1e-3).unwrap();
         (scan, after)
@@ -97,17 +92,43 @@ fn a_frame_comes_back_pixel_for_pixel() {
     assert!((after.stage[0] - 3e-6).abs() < 1e-12 && (after.stage[2] - 52e-6).abs() < 1e-11);
 }
 
+/// A local scan of a few lines (a rectangular frame, as the controller's `locate = "lines"`
+/// asks): width × height and pixels × lines go through Scan.FrameSet and Scan.BufferSet and the
+/// frame comes back with as many rows as lines.
+#[test]
+fn a_local_scan_of_a_few_lines_comes_back_as_asked() {
+    let (spring, scan) = with_server(Spring::at([0.0, 0.0, 52e-6]), |addr| {
+        let mut afm = connect(addr);
+        afm.advance(1e-3).unwrap();
+        let req = ScanRequest {
+            centre: [1e-6, 2e-6],
+            size: [1.0e-6, 0.7e-6],
+            pixels: [32, 8],
+            pixel_time: 1e-3,
+        };
+        afm.scan(&req).unwrap()
+    });
+    let m = &scan.map;
+    assert_eq!((m.xres, m.yres), (32, 8));
+    assert!((m.xreal - 1.0e-6).abs() < 1e-12 && (m.yreal - 0.7e-6).abs() < 1e-12);
+    assert!((m.xoff - 0.5e-6).abs() < 1e-12 && (m.yoff - 1.65e-6).abs() < 1e-12);
+    for i in 0..8 {
+        for j in 0..32 {
+            let (x, _) = m.pixel_centre(i, j);
+            assert!((m.get(i, j).unwrap() - 0.01 * x).abs() < 1e-12);
+        }
+    }
+    // 2·32·8·1 ms
+    assert!((scan.t_end - scan.t_start - 0.512).abs() < 1e-6);
+    assert!((spring.t - (1e-3 + 0.512)).abs() < 1e-5, "{}", spring.t);
+}
+
 #[test]
 fn pixels_the_scan_module_would_coerce_are_refused_by_name() {
     let (_, err) = with_server(Spring::at([0.0, 0.0, 52e-6]), |addr| {
         let mut afm = connect(addr);
         afm.advance(1e-3).unwrap();
-        let req = ScanRequest {
-            centre: [0.0, 0.0],
-            size: 2e-6,
-            pixels: 50,
-            pixel_time: 1e-4,
-        };
+        let req = ScanRequest::square([0.0, 0.0], 2e-6, 50, 1e-4);
         afm.scan(&req).unwrap_err().to_string()
     });
     assert!(

@@ -498,6 +498,18 @@ pub struct ControllerParams {
     pub image_pixels: u32,
     /// Time per pixel and scan direction T_px, s (10 ms, MODEL.md §12.1).
     pub image_pixel_time: f64,
+    /// How a task finds its particle before the first push and after each push (MODEL.md
+    /// §5.3): `image` (the seed's scheme: an `image_size` image each time) or `lines` (a local
+    /// scan of a few lines around where the particle is expected, `line_scan_*`; the image
+    /// only when the lines cannot decide).
+    pub locate: Locate,
+    /// The local scan of `locate = "lines"`: [width along the fast axis x, height along the
+    /// slow axis y], m ([1.0 µm, 0.7 µm]: the cap of the 242 nm default particle and ±235 nm
+    /// of position error in x, ±260 nm in y).
+    pub line_scan_size: [f64; 2],
+    /// [pixels per line, lines] of that local scan ([32, 8]: 2·32·8·10 ms = 5.1 s against the
+    /// image's 50 s).
+    pub line_scan_pixels: [u32; 2],
 }
 
 /// Automated assembly of many particles into a pattern (MODEL.md §15; `nanopush assemble`).
@@ -536,6 +548,9 @@ pub struct AssemblyParams {
     pub acceleration_noise: f64,
     /// Prior standard deviation of the drift velocity, m/s.
     pub velocity_prior: f64,
+    /// How the assembly's tasks find their particle and verify each push (it sets
+    /// `controller.locate` for them): `lines` (a few-line local scan, the default) or `image`.
+    pub locate: Locate,
 }
 
 macro_rules! option_enum {
@@ -748,6 +763,16 @@ option_enum!(
         Fixed,
         /// Estimated online (recursive least squares with forgetting).
         Adaptive
+    }
+);
+option_enum!(
+    /// How a task finds a particle it expects near a position (MODEL.md §5.3, §15.4).
+    Locate {
+        /// A square image of `controller.image_size` centred there, and detection.
+        Image,
+        /// A local scan of a few lines across the expected position (`controller.line_scan_*`)
+        /// and a cap fit; the image only when the lines cannot decide.
+        Lines
     }
 );
 option_enum!(

@@ -712,6 +712,20 @@ pub const RANGES: &[Range] = &[
         "s",
         "per pixel and direction",
     ),
+    closed(
+        "controller.line_scan_size",
+        1e-8,
+        1e-3,
+        "m",
+        "10 nm to 1 mm, width and height",
+    ),
+    closed(
+        "controller.line_scan_pixels",
+        1.0,
+        4096.0,
+        "pixels",
+        "[pixels per line >= 2, lines >= 1]",
+    ),
     closed("assembly.pitch", 1e-9, 1e-4, "m", "1 nm to 100 µm"),
     closed(
         "assembly.drift_velocity",
@@ -974,6 +988,12 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
         c.aim_tolerance,
         c.aim_tolerance <= c.success_tolerance,
         "> 0 m and at most controller.success_tolerance",
+    );
+    r.check(
+        "controller.line_scan_pixels.x",
+        f64::from(c.line_scan_pixels[0]),
+        c.line_scan_pixels[0] >= 2,
+        ">= 2 pixels per line (a line of one pixel has no profile)",
     );
 
     match r.first {

@@ -464,14 +464,13 @@ impl SimulatedAfm {
         }
         self.apex.release();
         let drift = [self.stage.x.drift, self.stage.y.drift];
-        let half = request.size / 2.0;
         let req = nanopush_imaging::scan::ScanRequest {
             origin: [
-                request.centre[0] - half + drift[0],
-                request.centre[1] - half + drift[1],
+                request.centre[0] - request.size[0] / 2.0 + drift[0],
+                request.centre[1] - request.size[1] / 2.0 + drift[1],
             ],
-            size: [request.size; 2],
-            pixels: [request.pixels; 2],
+            size: request.size,
+            pixels: request.pixels,
             dwell: request.pixel_time,
         };
         let seed = self.rng.random::<u64>();

@@ -296,6 +296,7 @@ pub fn task_request(setup: &Setup, spec: &TaskSpec, caps: &Capabilities) -> Task
         particle: spec.particle,
         target: spec.target,
         push: push_spec(setup, caps, spec.strategy),
+        keep_clear: Vec::new(),
     }
 }
 

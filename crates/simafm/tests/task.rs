@@ -152,3 +152,89 @@ fn an_observer_sees_every_push_tick_and_changes_nothing() {
         .collect();
     assert!(kinds.contains(&EventKind::Shearing), "{kinds:?}");
 }
+
+/// `controller.locate = "lines"` on the tapping-mode simulator: a task that knows its particle
+/// finds it and verifies every push with local scans of 8 lines (5.1 s each) instead of 50 s
+/// images, ends where the image-verified task ends (within the seed's tolerance, by the
+/// simulator's truth), and the located centres agree with the truth.
+#[test]
+fn a_task_that_locates_by_lines_pushes_as_the_image_task_does_in_a_fraction_of_the_time() {
+    use nanopush_physics::params::Locate;
+    let image = nanopush_scenario::defaults();
+    let mut lines = image.clone();
+    lines.controller.locate = Locate::Lines;
+    let p = &image.sample.particles[0];
+    let spec = TaskSpec {
+        particle: ParticleSelector::Near {
+            position_m: [p.x, p.y],
+            height_m: 2.0 * p.radius,
+        },
+        target: [p.x, p.y + 0.87e-6],
+        strategy: Strategy::Height,
+    };
+    let by_image = run_simulated_task(&image, &spec, 11).expect("task runs");
+    let by_lines = run_simulated_task(&lines, &spec, 11).expect("task runs");
+    for t in [&by_image, &by_lines] {
+        assert_eq!(
+            t.report.outcome,
+            Outcome::Success,
+            "{:?}",
+            t.report.attempts
+        );
+        assert!(t.true_error_m < 30e-9, "true error {:e} m", t.true_error_m);
+    }
+    let (ri, rl) = (&by_image.report, &by_lines.report);
+    assert_eq!(
+        (ri.looks.line_scans, ri.looks.images),
+        (0, ri.attempts.len() as u32 + 1)
+    );
+    // one look before the first push and one after each push, every one decided by the lines
+    assert_eq!(rl.looks.images, 0, "{:?}", rl.looks);
+    assert_eq!(rl.looks.undecided_line_scans, 0);
+    assert_eq!(rl.looks.line_scans, rl.attempts.len() as u32 + 1);
+    let (fx, fy) = (rl.final_scan.map.xres, rl.final_scan.map.yres);
+    assert_eq!((fx, fy), (32, 8), "the verification is the local scan");
+    // each look saves 2·(50² − 32·8)·10 ms = 44.9 s of scanning
+    let saved = ri.instrument_time_s - rl.instrument_time_s;
+    let looks = f64::from(rl.looks.line_scans);
+    eprintln!(
+        "instrument time: image {:.1} s, lines {:.1} s over {} looks",
+        ri.instrument_time_s, rl.instrument_time_s, rl.looks.line_scans
+    );
+    assert!(saved > 0.8 * 44.9 * looks, "saved {saved:.1} s");
+    // the last local scan's centre against where the particle really is
+    let located = rl.final_particle_m.expect("located");
+    let truth = by_lines.true_final_m.expect("on the substrate");
+    let off = (located[0] - truth[0]).hypot(located[1] - truth[1]);
+    eprintln!("located {:.2} nm from the truth", off * 1e9);
+    assert!(off < 10e-9, "located {off:e} m from the truth");
+}
+
+/// A particle farther from where the caller expects it than the local scan reaches: the
+/// lines cannot decide, the task takes its image and goes on.
+#[test]
+fn a_local_scan_that_misses_the_particle_falls_back_to_the_image() {
+    use nanopush_physics::params::Locate;
+    let mut setup = nanopush_scenario::defaults();
+    setup.controller.locate = Locate::Lines;
+    let p = &setup.sample.particles[0];
+    let spec = TaskSpec {
+        // 450 nm off along the lines: the cap reaches the end of the 1 µm lines
+        particle: ParticleSelector::Near {
+            position_m: [p.x - 450e-9, p.y],
+            height_m: 2.0 * p.radius,
+        },
+        target: [p.x, p.y + 0.87e-6],
+        strategy: Strategy::Height,
+    };
+    let task = run_simulated_task(&setup, &spec, 11).expect("task runs");
+    let r = &task.report;
+    assert_eq!(r.outcome, Outcome::Success, "{:?}", r.attempts);
+    assert!(
+        r.looks.undecided_line_scans >= 1 && r.looks.images >= 1,
+        "{:?}",
+        r.looks
+    );
+    assert_eq!((r.initial_scan.map.xres, r.initial_scan.map.yres), (50, 50));
+    assert!(task.true_error_m < 30e-9);
+}

@@ -474,14 +474,14 @@ impl Session {
     pub fn scan(&mut self, settings: &ScanSettings) -> anyhow::Result<()> {
         let c = &self.setup.controller;
         let field = self.setup.sample.field_size;
-        let request = ScanRequest {
-            centre: settings
+        let request = ScanRequest::square(
+            settings
                 .centre_m
                 .unwrap_or([field[0] / 2.0, field[1] / 2.0]),
-            size: settings.size_m.unwrap_or(c.image_size),
-            pixels: settings.pixels.unwrap_or(c.image_pixels as usize),
-            pixel_time: settings.pixel_time_s.unwrap_or(c.image_pixel_time),
-        };
+            settings.size_m.unwrap_or(c.image_size),
+            settings.pixels.unwrap_or(c.image_pixels as usize),
+            settings.pixel_time_s.unwrap_or(c.image_pixel_time),
+        );
         settings.check()?;
         let scan = self.backend.instrument().scan(&request)?;
         self.tip_m = [

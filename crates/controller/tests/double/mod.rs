@@ -239,8 +239,8 @@ impl Instrument for Double {
         request.check(&self.capabilities())?;
         let t_start = self.t;
         self.t += request.duration();
-        let (n, s) = (request.pixels, request.size);
-        let (x0, y0) = (request.centre[0] - s / 2.0, request.centre[1] - s / 2.0);
+        let ([nx, ny], [sx, sy]) = (request.pixels, request.size);
+        let (x0, y0) = (request.centre[0] - sx / 2.0, request.centre[1] - sy / 2.0);
         let spheres: Vec<(f64, f64, f64)> = self
             .particle
             .iter()
@@ -252,7 +252,7 @@ impl Instrument for Double {
                 )
             })
             .collect();
-        let mut map = true_surface(n, n, s, s, &spheres, 0.0);
+        let mut map = true_surface(nx, ny, sx, sy, &spheres, 0.0);
         map.xoff = x0;
         map.yoff = y0;
         self.target = [request.centre[0], request.centre[1], self.target[2]];

@@ -1,7 +1,6 @@
 //! A test instrument and a server of it on a loopback port.
 #![allow(dead_code)]
 
-use nanopush_image::HeightMap;
 use nanopush_instrument::{
     Capabilities, Instrument, InstrumentError, Range, Reading, Scan, ScanRequest, check_duration,
     check_target,
@@ -81,11 +80,9 @@ impl Instrument for Spring {
         request.check(&self.capabilities())?;
         let t_start = self.t;
         self.t += request.duration();
-        let n = request.pixels;
-        let mut map = HeightMap::filled(n, n, request.size, request.size, 0.0);
-        map.xoff = request.centre[0] - request.size / 2.0;
-        map.yoff = request.centre[1] - request.size / 2.0;
-        for i in 0..n {
+        let mut map = request.blank_map(0.0);
+        let n = map.xres;
+        for i in 0..map.yres {
             for j in 0..n {
                 let (x, _) = map.pixel_centre(i, j);
                 map.data[i * n + j] = 0.01 * x;
