@@ -3,7 +3,7 @@
 //! A controller that knows roughly where a particle is (where a push should have left it)
 //! does not need a whole image to find it: a frame of a few lines across the expected
 //! position, wide enough for the particle's cap and the position error, gives its centre by
-//! the same cap fit as [`crate::detect`] (the image of a sphere through a spherical tip apex
+//! the same cap fit as [`mod@crate::detect`] (the image of a sphere through a spherical tip apex
 //! is a sphere of radius R + r, MODEL.md §9.3, so a cap fitted to the pixels near its top
 //! gives the centre on both axes, across the lines as well as along them). The general
 //! detector's local background (a grey-scale opening with a disc larger than the particle)
@@ -27,7 +27,7 @@ const PARTICLE_FRACTION: f64 = 0.5;
 const SUBSTRATE_FRACTION: f64 = 0.25;
 /// The low level: this quantile of the frame's heights.
 const LOW_QUANTILE: f64 = 0.1;
-/// Cap-fit pixels: above this fraction of the particle's peak (as [`crate::detect`]).
+/// Cap-fit pixels: above this fraction of the particle's peak (as [`mod@crate::detect`]).
 const CAP_FRACTION: f64 = 0.7;
 /// Fewest lines crossing the cap (the centre across the lines needs a curvature).
 pub const MIN_CAP_LINES: usize = 3;
@@ -144,7 +144,7 @@ impl std::error::Error for Undecided {}
 ///    0.25·h_exp of the frame's 10 % height quantile; h = z − z_s;
 /// 2. particles: 8-connected components of h > 0.5·h_exp; the one whose highest pixel is
 ///    nearest the frame centre;
-/// 3. cap: its pixels above 0.7·h_peak, fitted by the spherical cap of [`crate::detect`]
+/// 3. cap: its pixels above 0.7·h_peak, fitted by the spherical cap of [`mod@crate::detect`]
 ///    (Levenberg–Marquardt on z − z_s(x_c, y_c), so a tilt does not shear it);
 /// 4. decided only if the highest pixel is on neither the first nor the last line, the cap
 ///    touches neither end of the lines, at least [`MIN_CAP_LINES`] lines cross it, and the fit's
