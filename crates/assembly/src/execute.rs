@@ -55,6 +55,8 @@ pub struct Settings {
     pub tolerance_m: f64,
     /// Correction tasks allowed per move.
     pub max_corrections: u32,
+    /// Spare particles a target may be given after its own was lost, stuck or cut off.
+    pub max_replacements: u32,
     /// The overview image: centre of the field, m, and its frame.
     pub field_centre_m: [f64; 2],
     /// The overview frame (the whole field).
@@ -367,6 +369,39 @@ impl Progress {
         }
     }
 
+    /// Gives the current move up with `reason` and, unless its target has had
+    /// `max_replacements` spare particles already, appends a move that fills the target from
+    /// the nearest spare that can reach it ([`crate::plan::spare_move`]; never a particle of
+    /// the plan, the reference or one given up).
+    fn give_up(&mut self, reason: String, s: &Settings) {
+        let k = self.next_move;
+        let target = self.plan.moves[k].target;
+        self.abandoned.push((k, reason));
+        self.advance_move();
+        let tries = self
+            .plan
+            .moves
+            .iter()
+            .filter(|m| m.target == target)
+            .count();
+        if tries > s.max_replacements as usize {
+            return;
+        }
+        let mut taken = self.plan.assignment.clone();
+        taken.push(self.reference);
+        taken.extend(
+            self.abandoned
+                .iter()
+                .map(|&(j, _)| self.plan.moves[j].particle),
+        );
+        let at = self.targets_m[target];
+        if let Some(m) = crate::plan::spare_move(&self.bodies, &taken, target, at, &s.plan) {
+            self.plan.assignment[target] = m.particle;
+            self.plan.push_length_m += m.length_m();
+            self.plan.moves.push(m);
+        }
+    }
+
     fn advance_move(&mut self) {
         self.next_move += 1;
         self.next_leg = 0;
@@ -398,10 +433,7 @@ pub fn next_step<I: Instrument>(
                 progress.reroute_m = Some(legs.clone());
             }
             None => {
-                progress
-                    .abandoned
-                    .push((progress.next_move, "no clear path after a deviation".into()));
-                progress.advance_move();
+                progress.give_up("no clear path after a deviation".into(), s);
                 return next_step(inst, progress, ctx, s);
             }
         }
@@ -452,8 +484,7 @@ pub fn next_step<I: Instrument>(
             // a task that could not run (the drift took the push out of the stage's reach, a
             // park failed, the force limit tripped outside a push and the tip was retracted):
             // this move is given up with its reason, the others go on
-            progress.abandoned.push((progress.next_move, e.to_string()));
-            progress.advance_move();
+            progress.give_up(e.to_string(), s);
             if let Err(e) = step_aside(inst, beside_reference(progress, s, inst.now()), ctx) {
                 return Err(e.into());
             }
@@ -542,14 +573,17 @@ pub fn next_step<I: Instrument>(
     // a position from the overview (100 nm pixels) is not a verification: a correction task
     // images it locally (and pushes only if it misses)
     let missed = error.is_nan() || error > s.tolerance_m || (from_overview && last_leg);
-    if missed && after.is_some() && progress.corrections < s.max_corrections {
+    if step.outcome == Outcome::Stuck {
+        // the force limit tripped and the particle did not move: pushing it again cannot help
+        progress.give_up(
+            "stuck: the force limit tripped and the particle did not move".into(),
+            s,
+        );
+    } else if missed && after.is_some() && progress.corrections < s.max_corrections {
         progress.corrections += 1;
         // the leg again, from where the particle is (the next call checks the way)
     } else if missed && after.is_none() {
-        progress
-            .abandoned
-            .push((progress.next_move, "particle lost".into()));
-        progress.advance_move();
+        progress.give_up("particle lost".into(), s);
     } else if last_leg {
         progress.advance_move();
     } else {

@@ -384,6 +384,29 @@ pub fn route_around(
     }
 }
 
+/// The move that fills target `target` (index, position in m) from a spare particle after its
+/// own was given up: of the bodies not in `taken` (the particles of the plan, the references,
+/// those given up), nearest to the target first, the first with a clear route
+/// ([`route_around`]); `None` when no spare can reach it.
+pub fn spare_move(
+    bodies: &[Body],
+    taken: &[usize],
+    target: usize,
+    at: [f64; 2],
+    s: &PlanSettings,
+) -> Option<Move> {
+    let mut spares: Vec<usize> = (0..bodies.len()).filter(|j| !taken.contains(j)).collect();
+    spares.sort_by(|&a, &b| dist(bodies[a].position, at).total_cmp(&dist(bodies[b].position, at)));
+    spares.into_iter().find_map(|j| {
+        route_around(bodies, j, at, s).map(|waypoints_m| Move {
+            particle: j,
+            target,
+            from_m: bodies[j].position,
+            waypoints_m,
+        })
+    })
+}
+
 /// The shortest two-leg route P → W → T with both legs clear and W free, W searched on
 /// offsets of 1–6 particle diameters to either side of the straight path at its quarter,
 /// half and three-quarter points and beyond its ends.

@@ -125,6 +125,7 @@ pub fn settings(setup: &Setup, compensate: bool, order: Order) -> Settings {
         compensate,
         tolerance_m: a.tolerance,
         max_corrections: a.max_corrections,
+        max_replacements: a.max_replacements,
         field_centre_m: [0.5 * f, 0.5 * f],
         overview: Frame {
             size_m: f,

@@ -144,3 +144,48 @@ fn an_interrupted_assembly_resumes_without_redoing_finished_steps() {
     assert_eq!(done.placed, 2, "{done:?}");
     assert!(done.rms_error_m <= 20e-9, "{done:?}");
 }
+
+/// Every particle glued (static friction far beyond what the force limit can overcome): each
+/// task ends stuck, the move is given up with that reason and its target is offered to the
+/// nearest spare particles, `assembly.max_replacements` = 2 of them per target; then the run
+/// ends (it does not loop), nothing is placed and nothing moved (ground truth).
+#[test]
+fn a_stuck_particle_is_replaced_by_spares_up_to_the_limit() {
+    let mut setup = nanopush_scenario::defaults();
+    setup.friction.particle_substrate_static = 50.0;
+    setup.friction.particle_substrate_kinetic = 50.0;
+    let dir = tempfile::tempdir().unwrap();
+    let never = AtomicBool::new(false);
+    let r = run(
+        &setup,
+        &opts("grid:1x2", true, 7),
+        dir.path(),
+        &never,
+        &mut |_| {},
+    )
+    .unwrap()
+    .report;
+    assert_eq!(r.placed, 0, "{r:?}");
+    assert_eq!(r.disturbed, Some(0));
+    let progress: nanopush_jobs::assemble::Progress =
+        nanopush_io::read_json(dir.path().join("progress.json"), "progress").unwrap();
+    let moves = &progress.plan.moves;
+    let per_target = |t: usize| moves.iter().filter(|m| m.target == t).count();
+    let limit = setup.assembly.max_replacements as usize + 1;
+    assert_eq!((per_target(0), per_target(1)), (limit, limit), "{moves:?}");
+    assert_eq!(progress.abandoned.len(), moves.len());
+    assert!(
+        progress
+            .abandoned
+            .iter()
+            .all(|(_, why)| why.starts_with("stuck")),
+        "{:?}",
+        progress.abandoned
+    );
+    // six different particles were tried, none twice, never the reference
+    let mut tried: Vec<usize> = moves.iter().map(|m| m.particle).collect();
+    tried.sort_unstable();
+    tried.dedup();
+    assert_eq!(tried.len(), moves.len());
+    assert!(!tried.contains(&progress.reference));
+}

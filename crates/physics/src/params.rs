@@ -536,6 +536,9 @@ pub struct AssemblyParams {
     pub tolerance: f64,
     /// Correction pushes allowed per target.
     pub max_corrections: u32,
+    /// Spare particles a target may be given when its own is lost, stuck (the force limit
+    /// trips and it does not move) or left without a clear path (2).
+    pub max_replacements: u32,
     /// Gap kept between a pushed particle (or the tip) and every other particle, m.
     pub margin: f64,
     /// Side of the local scan of the drift reference particle, m.

@@ -745,6 +745,13 @@ pub const RANGES: &[Range] = &[
     closed("assembly.particles", 1.0, 1000.0, "particles", ""),
     closed("assembly.tolerance", 1e-10, 1e-5, "m", "0.1 nm to 10 µm"),
     closed("assembly.max_corrections", 0.0, 100.0, "pushes", ""),
+    closed(
+        "assembly.max_replacements",
+        0.0,
+        100.0,
+        "particles",
+        "per target",
+    ),
     closed("assembly.margin", 0.0, 1e-5, "m", "0 to 10 µm"),
     closed(
         "assembly.reference_scan_size",

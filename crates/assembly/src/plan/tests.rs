@@ -303,3 +303,44 @@ fn an_enclosed_particle_is_reported_blocked() {
         }
     );
 }
+
+/// A target whose particle was given up is filled from the nearest spare that can reach it:
+/// never a taken particle (the plan's, the reference, the one given up), a spare walled in
+/// is passed over, and without a reachable spare there is no move.
+#[test]
+fn a_given_up_target_is_filled_from_the_nearest_spare_that_can_reach_it() {
+    let s = settings();
+    let t = [10e-6, 10e-6];
+    // 0: given up; 1: the reference, nearest; 2: nearest spare but walled in by 3–6; 7: free
+    let mut bodies = vec![
+        body(4.0, 10.0),
+        body(10.0, 11.0),
+        body(10.0, 7.5),
+        body(10.0, 6.9),
+        body(9.4, 7.5),
+        body(10.6, 7.5),
+        body(10.0, 8.1),
+        body(13.5, 10.0),
+    ];
+    let taken = [0, 1, 3, 4, 5, 6];
+    let m = spare_move(&bodies, &taken, 4, t, &s).expect("a spare reaches it");
+    assert_eq!((m.particle, m.target), (7, 4));
+    assert_eq!(*m.waypoints_m.last().unwrap(), t);
+    assert_sweep_free(
+        &bodies,
+        &Plan {
+            assignment: vec![7],
+            moves: vec![m],
+            assignment_length_m: 0.0,
+            push_length_m: 0.0,
+        },
+        &s,
+    );
+    // the free spare gone: only the walled-in one is left
+    bodies.truncate(7);
+    assert_eq!(spare_move(&bodies, &taken, 4, t, &s), None);
+    // the target itself covered by the given-up particle: nothing can fill it
+    bodies.push(body(13.5, 10.0));
+    bodies[0].position = t;
+    assert_eq!(spare_move(&bodies, &taken, 4, t, &s), None);
+}
