@@ -1,10 +1,12 @@
 //! Executing a plan on any [`Instrument`]: each leg is one pushing task of
-//! `nanopush_controller::run_task_with` (park, local image, push with its retry loop, local
-//! re-image), with every commanded coordinate corrected by the drift the filter predicts for
-//! the moment it is used, a local scan of a reference particle after every task to update
-//! the filter, and a correction task whenever the verified position misses the target by more
-//! than the tolerance (re-planned around the others when the straight way is no longer
-//! clear). A full overview image is taken only when the local images lose the particle.
+//! `nanopush_controller::run_task_with` (find the particle, push with its retry loop, verify
+//! after each push: by a local scan of a few lines with `locate = "lines"`, the task's image
+//! when the lines cannot decide), with every commanded coordinate corrected by the drift the
+//! filter predicts for the moment it is used, a local scan of a reference particle after every
+//! task to update the filter, and a correction task whenever the verified position misses the
+//! target by more than the tolerance (re-planned around the others when the straight way is no
+//! longer clear; a target whose particle is lost, stuck or cut off is offered to a spare). A
+//! full overview image is taken only when the local looks lose the particle.
 //!
 //! The plan frame is the stage frame at the reference time t₀ (the first reference scan):
 //! a point fixed on the substrate at plan position p appears at stage position p − Δd(t),
@@ -159,6 +161,10 @@ pub struct Progress {
     pub abandoned: Vec<(usize, String)>,
     /// Reference scans that did not find the reference.
     pub reference_misses: u32,
+    /// Moves appended as the second try of a move that had no clear path (indices into the
+    /// plan's moves; such a move is given up, not deferred again, if its way is still blocked).
+    #[serde(default)]
+    pub deferred: Vec<usize>,
 }
 
 /// Why an assembly stopped with an error.
@@ -273,22 +279,44 @@ fn beside_reference(progress: &Progress, s: &Settings, t: f64) -> [f64; 2] {
 }
 
 /// Scans the reference around its predicted stage position and returns the measured offset
-/// Δd = p_ref − s_ref (m) at the frame's middle time (s).
+/// Δd = p_ref − s_ref (m) at the frame's middle time (s). With `locate = "lines"` a local scan
+/// of the controller's few lines comes first (the reference's apex height `height`, m) and
+/// the reference frame only when it cannot decide; otherwise the reference frame.
 fn measure_reference<I: Instrument>(
     inst: &mut I,
     reference_m: [f64; 2],
     predicted_offset: [f64; 2],
     s: &Settings,
+    controller: &ControllerParams,
+    height: f64,
 ) -> Result<([f64; 2], f64, Particle), AssemblyError> {
     let at = [
         reference_m[0] - predicted_offset[0],
         reference_m[1] - predicted_offset[1],
     ];
-    let scan = inst.scan(&s.reference_scan.at(at))?;
-    let found = detect(&scan.map, &DetectOptions::default());
-    let p = *nearest(&found, at)
-        .filter(|p| dist([p.x, p.y], at) < 0.5 * s.reference_scan.size_m)
-        .ok_or(AssemblyError::ReferenceLost { x: at[0], y: at[1] })?;
+    let lost = AssemblyError::ReferenceLost { x: at[0], y: at[1] };
+    let (scan, p) = match s.locate {
+        Locate::Lines => {
+            // the fallback image of the look is the reference frame
+            let c = ControllerParams {
+                locate: Locate::Lines,
+                image_size: s.reference_scan.size_m,
+                image_pixels: s.reference_scan.pixels as u32,
+                image_pixel_time: s.reference_scan.pixel_time_s,
+                ..controller.clone()
+            };
+            let (scan, p, _) = find_particle(inst, &c, at, height)?;
+            (scan, p.ok_or(lost)?)
+        }
+        Locate::Image => {
+            let scan = inst.scan(&s.reference_scan.at(at))?;
+            let found = detect(&scan.map, &DetectOptions::default());
+            let p = *nearest(&found, at)
+                .filter(|p| dist([p.x, p.y], at) < 0.5 * s.reference_scan.size_m)
+                .ok_or(lost)?;
+            (scan, p)
+        }
+    };
     let t = 0.5 * (scan.t_start + scan.t_end);
     Ok(([reference_m[0] - p.x, reference_m[1] - p.y], t, p))
 }
@@ -315,7 +343,17 @@ pub fn prepare<I: Instrument>(
     let plan = plan(&bodies, &[reference], targets, s.order, &s.plan)?;
     let mut bodies = bodies;
     // t₀: the plan frame is the stage frame when the reference is first scanned locally
-    let (_, t0, p) = measure_reference(inst, bodies[reference].position, [0.0; 2], s)?;
+    // t₀: measured as every later reference scan is, so that a difference between the ways of
+    // locating does not enter the drift
+    let height = 2.0 * bodies[reference].radius;
+    let (_, t0, p) = measure_reference(
+        inst,
+        bodies[reference].position,
+        [0.0; 2],
+        s,
+        ctx.controller,
+        height,
+    )?;
     bodies[reference].position = [p.x, p.y];
     let h = 0.5 * s.reference_scan.size_m;
     step_aside(inst, [p.x - h, p.y - h], ctx)?;
@@ -340,6 +378,7 @@ pub fn prepare<I: Instrument>(
             push_delay_s: push_delay,
             abandoned: Vec::new(),
             reference_misses: 0,
+            deferred: Vec::new(),
         },
         scan,
     ))
@@ -378,13 +417,17 @@ impl Progress {
         let target = self.plan.moves[k].target;
         self.abandoned.push((k, reason));
         self.advance_move();
-        let tries = self
+        // the particles tried on this target (a deferred move's second try is the same one)
+        let mut tried: Vec<usize> = self
             .plan
             .moves
             .iter()
             .filter(|m| m.target == target)
-            .count();
-        if tries > s.max_replacements as usize {
+            .map(|m| m.particle)
+            .collect();
+        tried.sort_unstable();
+        tried.dedup();
+        if tried.len() > s.max_replacements as usize {
             return;
         }
         let mut taken = self.plan.assignment.clone();
@@ -431,6 +474,18 @@ pub fn next_step<I: Instrument>(
             Some(r) => {
                 legs = r;
                 progress.reroute_m = Some(legs.clone());
+            }
+            // the way may clear once the later moves have run: once, try again at the end
+            None if !progress.deferred.contains(&progress.next_move)
+                && progress.next_move + 1 < progress.plan.moves.len() =>
+            {
+                let mut again = mv.clone();
+                again.from_m = before;
+                again.waypoints_m = vec![*legs.last().expect("legs")];
+                progress.deferred.push(progress.plan.moves.len());
+                progress.plan.moves.push(again);
+                progress.advance_move();
+                return next_step(inst, progress, ctx, s);
             }
             None => {
                 progress.give_up("no clear path after a deviation".into(), s);
@@ -503,8 +558,16 @@ pub fn next_step<I: Instrument>(
     let now = inst.now();
     let half = 0.5 * s.reference_scan.at([0.0; 2]).duration();
     let predicted = progress.filter.offset_at(now + half);
-    let reference_m = progress.bodies[progress.reference].position;
-    match measure_reference(inst, reference_m, predicted, s) {
+    let reference = progress.bodies[progress.reference];
+    let height = 2.0 * reference.radius;
+    match measure_reference(
+        inst,
+        reference.position,
+        predicted,
+        s,
+        ctx.controller,
+        height,
+    ) {
         Ok((offset, t_ref, _)) => progress.filter.update(t_ref, offset),
         // the reference is not where the filter puts it (moved, or the estimate is off): the
         // filter keeps predicting from its last estimate

@@ -62,6 +62,41 @@ fn bench(c: &mut Criterion) {
         b.iter(|| level_rows(&level_plane(&image)))
     });
     group.finish();
+    local_scans(c);
+}
+
+/// The default particle (R = 242 nm) in the default local scan of 32 pixels × 8 lines over
+/// 1.0 × 0.7 µm, 70 nm off centre, against detection in the default 50 × 50 image of 2.5 µm.
+fn local_scans(c: &mut Criterion) {
+    let nm = 1e-9;
+    let tip = Tip {
+        radius: 20.0 * nm,
+        cone_half_angle: 20f64.to_radians(),
+    };
+    let mut rng = Pcg64::seed_from_u64(2);
+    let noise = Normal::new(0.0, 0.3 * nm).expect("sigma");
+    let mut frame = |nx: usize, ny: usize, w: f64, h: f64, c: (f64, f64)| {
+        let surface = true_surface(nx, ny, w, h, &[(c.0, c.1, 242.0 * nm)], 0.0);
+        let mut m = dilate(&surface, &tip);
+        for v in m.data.iter_mut() {
+            *v += noise.sample(&mut rng);
+        }
+        m
+    };
+    let lines = frame(32, 8, 1000.0 * nm, 700.0 * nm, (570.0 * nm, 330.0 * nm));
+    let image = frame(50, 50, 2500.0 * nm, 2500.0 * nm, (1320.0 * nm, 1210.0 * nm));
+    eprintln!(
+        "local scan: {:?}",
+        nanopush_image::locate_in_lines(&lines, 484.0 * nm).map(|p| (p.x / nm, p.y / nm))
+    );
+    let mut group = c.benchmark_group("finding the default particle");
+    group.bench_function("locate_in_lines 32x8", |b| {
+        b.iter(|| nanopush_image::locate_in_lines(&lines, 484.0 * nm))
+    });
+    group.bench_function("detect 50x50", |b| {
+        b.iter(|| detect(&image, &DetectOptions::default()))
+    });
+    group.finish();
 }
 
 criterion_group!(benches, bench);
