@@ -6,6 +6,10 @@ use nanopush_image::HeightMap;
 use plotters::prelude::*;
 use std::path::Path;
 
+/// Height of the plot area of a square map on the 760 px canvas (the caption, the margins and
+/// the x labels take the rest), px.
+const PLOT_HEIGHT_PX: f64 = 662.0;
+
 /// A raster of heights with its physical extent, and circles to draw over it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MapFigure {
@@ -87,7 +91,14 @@ impl MapFigure {
                 message: "map data length is not xres*yres".into(),
             });
         }
-        let (w, h) = (900u32, 760u32);
+        // equal scales on both axes: the plot's height follows the frame's height / width
+        // (a local scan of a few lines is a wide, low picture), about 662 px of the 760 px
+        // canvas being the plot of a square map
+        let ratio = (self.yreal / self.xreal).clamp(0.25, 4.0);
+        let (w, h) = (
+            900u32,
+            (760.0 + PLOT_HEIGHT_PX * (ratio - 1.0)).round() as u32,
+        );
         let mut buffer = vec![0u8; (w * h * 3) as usize];
         {
             let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
@@ -257,5 +268,51 @@ mod tests {
         assert!((x - 0.5e-6).abs() < 1e-18 && (y - 1.0e-6).abs() < 1e-18);
         assert_eq!(r, 0.1e-6);
         assert_eq!(fig.scale_bar, Some(2e-6));
+    }
+
+    /// Both axes have one scale: a circle of 250 nm drawn on a wide, a square and a tall
+    /// frame comes out as wide as it is high (its red outline's bounding box), and the wide
+    /// frame of a local scan gives a lower picture.
+    #[test]
+    fn a_circle_is_round_on_frames_of_any_aspect() {
+        let dir = std::env::temp_dir().join(format!("nanopush-map-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut heights = Vec::new();
+        for (k, (w, h)) in [(1.0e-6, 0.7e-6), (1.0e-6, 1.0e-6), (0.6e-6, 1.0e-6)]
+            .into_iter()
+            .enumerate()
+        {
+            let map = HeightMap::filled(32, 8, w, h, 0.0);
+            let mut fig = MapFigure::from_height_map(&map, "", &[(0.5 * w, 0.5 * h, 250e-9)]);
+            fig.scale_bar = None;
+            let path = dir.join(format!("round{k}.png"));
+            fig.save_png(&path).unwrap();
+            let file = std::fs::File::open(&path).unwrap();
+            let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+                .read_info()
+                .unwrap();
+            let mut buf = vec![0; reader.output_buffer_size()];
+            let info = reader.next_frame(&mut buf).unwrap();
+            let (iw, ih) = (info.width as usize, info.height as usize);
+            heights.push(ih);
+            let (mut x0, mut x1, mut y0, mut y1) = (usize::MAX, 0, usize::MAX, 0);
+            for row in 0..ih {
+                for col in 0..iw {
+                    if buf[(row * iw + col) * 3..(row * iw + col) * 3 + 3] == [255, 0, 0] {
+                        (x0, x1, y0, y1) = (x0.min(col), x1.max(col), y0.min(row), y1.max(row));
+                    }
+                }
+            }
+            let (cw, ch) = ((x1 - x0) as f64, (y1 - y0) as f64);
+            assert!(
+                (cw / ch - 1.0).abs() < 0.03,
+                "{w:e} × {h:e} m: circle {cw} × {ch} px"
+            );
+        }
+        assert!(
+            heights[0] < heights[1] && heights[1] < heights[2],
+            "{heights:?}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
