@@ -408,6 +408,24 @@ impl Progress {
         }
     }
 
+    /// Puts the current move, its particle now at `from` (m), once more at the end of the plan
+    /// with the single leg to `to` (its target, m; re-routed when its turn comes), and goes on
+    /// to the next move. Refused (false, nothing changed) for a move that is itself such a
+    /// second try, or the last move (nothing after it could clear the way).
+    fn defer(&mut self, from: [f64; 2], to: [f64; 2]) -> bool {
+        let k = self.next_move;
+        if self.deferred.contains(&k) || k + 1 >= self.plan.moves.len() {
+            return false;
+        }
+        let mut again = self.plan.moves[k].clone();
+        again.from_m = from;
+        again.waypoints_m = vec![to];
+        self.deferred.push(self.plan.moves.len());
+        self.plan.moves.push(again);
+        self.advance_move();
+        true
+    }
+
     /// Gives the current move up with `reason` and, unless its target has had
     /// `max_replacements` spare particles already, appends a move that fills the target from
     /// the nearest spare that can reach it ([`crate::plan::spare_move`]; never a particle of
@@ -475,20 +493,11 @@ pub fn next_step<I: Instrument>(
                 legs = r;
                 progress.reroute_m = Some(legs.clone());
             }
-            // the way may clear once the later moves have run: once, try again at the end
-            None if !progress.deferred.contains(&progress.next_move)
-                && progress.next_move + 1 < progress.plan.moves.len() =>
-            {
-                let mut again = mv.clone();
-                again.from_m = before;
-                again.waypoints_m = vec![*legs.last().expect("legs")];
-                progress.deferred.push(progress.plan.moves.len());
-                progress.plan.moves.push(again);
-                progress.advance_move();
-                return next_step(inst, progress, ctx, s);
-            }
             None => {
-                progress.give_up("no clear path after a deviation".into(), s);
+                // the way may clear once the later moves have run
+                if !progress.defer(before, *legs.last().expect("legs")) {
+                    progress.give_up("no clear path after a deviation".into(), s);
+                }
                 return next_step(inst, progress, ctx, s);
             }
         }
@@ -735,4 +744,78 @@ pub fn replan(progress: &Progress, s: &Settings) -> Result<Plan, PlanError> {
         s.order,
         &s.plan,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::Move;
+
+    fn progress(moves: usize) -> Progress {
+        let mv = |k: usize| Move {
+            particle: k,
+            target: k,
+            from_m: [k as f64 * 1e-6, 0.0],
+            waypoints_m: vec![[k as f64 * 1e-6, 5e-6], [k as f64 * 1e-6, 6e-6]],
+        };
+        Progress {
+            targets_m: (0..moves).map(|k| [k as f64 * 1e-6, 6e-6]).collect(),
+            bodies: Vec::new(),
+            reference: moves,
+            plan: Plan {
+                assignment: (0..moves).collect(),
+                moves: (0..moves).map(mv).collect(),
+                assignment_length_m: 0.0,
+                push_length_m: 0.0,
+            },
+            filter: DriftFilter::new(
+                DriftModel {
+                    acceleration_noise: 1e-14,
+                    measurement_noise: 3e-9,
+                    velocity_prior: 1e-9,
+                },
+                0.0,
+            ),
+            next_move: 0,
+            next_leg: 1,
+            corrections: 2,
+            reroute_m: None,
+            steps: Vec::new(),
+            t_start_s: 0.0,
+            image_delay_s: 0.0,
+            push_delay_s: 0.0,
+            abandoned: Vec::new(),
+            reference_misses: 0,
+            deferred: Vec::new(),
+        }
+    }
+
+    /// A move without a clear path goes once to the end of the plan, from where its particle
+    /// is, straight to its target, and the next move runs; its second try, and a last move,
+    /// are not deferred again.
+    #[test]
+    fn a_blocked_move_is_tried_once_more_after_the_others() {
+        let mut p = progress(3);
+        let (at, target) = ([0.1e-6, 5.2e-6], [0.0, 6e-6]);
+        assert!(p.defer(at, target));
+        assert_eq!((p.next_move, p.next_leg, p.corrections), (1, 0, 0));
+        assert_eq!(p.plan.moves.len(), 4);
+        let again = &p.plan.moves[3];
+        assert_eq!((again.particle, again.target), (0, 0));
+        assert_eq!(
+            (again.from_m, again.waypoints_m.clone()),
+            (at, vec![target])
+        );
+        assert_eq!(p.deferred, vec![3]);
+        assert!(p.abandoned.is_empty());
+        // moves 1 and 2 run; the second try of move 0 is not deferred again
+        p.next_move = 3;
+        assert!(!p.defer(at, target));
+        assert_eq!((p.next_move, p.plan.moves.len()), (3, 4));
+        // nor is the last move of a plan
+        let mut last = progress(2);
+        last.next_move = 1;
+        assert!(!last.defer(at, target));
+        assert_eq!(last.plan.moves.len(), 2);
+    }
 }
