@@ -87,6 +87,15 @@ pub struct TaskContext<'a> {
 }
 
 impl TaskContext<'_> {
+    /// The controller of the assembly's tasks: the context's, finding and verifying by the
+    /// settings' `locate`.
+    fn task_controller(&self, s: &Settings) -> ControllerParams {
+        ControllerParams {
+            locate: s.locate,
+            ..self.controller.clone()
+        }
+    }
+
     /// Duration of one task image, s (2·N²·T_px of `controller.image_*`).
     fn image_time(&self) -> f64 {
         let n = self.controller.image_pixels as f64;
@@ -528,10 +537,7 @@ pub fn next_step<I: Instrument>(
             })
             .collect(),
     };
-    let controller = ControllerParams {
-        locate: s.locate,
-        ..ctx.controller.clone()
-    };
+    let controller = ctx.task_controller(s);
     let task = run_task_with(inst, &request, &controller, ctx.predictor);
     let (report, after_stage) = match task {
         Ok(r) => {
@@ -684,10 +690,7 @@ pub fn survey<I: Instrument>(
     ctx: &TaskContext<'_>,
     s: &Settings,
 ) -> Result<Survey, AssemblyError> {
-    let controller = ControllerParams {
-        locate: s.locate,
-        ..ctx.controller.clone()
-    };
+    let controller = ctx.task_controller(s);
     let mut looks = Looks::default();
     let mut found = Vec::with_capacity(progress.plan.assignment.len());
     for &b in &progress.plan.assignment {
@@ -695,9 +698,7 @@ pub fn survey<I: Instrument>(
         let o = progress.filter.offset_at(inst.now());
         let at = [body.position[0] - o[0], body.position[1] - o[1]];
         let (scan, q, l) = find_particle(inst, &controller, at, 2.0 * body.radius)?;
-        looks.line_scans += l.line_scans;
-        looks.undecided_line_scans += l.undecided_line_scans;
-        looks.images += l.images;
+        looks += l;
         let o = progress.filter.offset_at(0.5 * (scan.t_start + scan.t_end));
         found.push(q.map(|q| [q.x + o[0], q.y + o[1]]));
     }

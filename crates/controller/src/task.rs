@@ -348,6 +348,14 @@ pub struct Looks {
     pub images: u32,
 }
 
+impl std::ops::AddAssign for Looks {
+    fn add_assign(&mut self, other: Looks) {
+        self.line_scans += other.line_scans;
+        self.undecided_line_scans += other.undecided_line_scans;
+        self.images += other.images;
+    }
+}
+
 /// `centre` (stage x, y, m) moved the least so that a frame of `size` (m) lies inside the
 /// stage range.
 fn inside(caps: &Capabilities, centre: [f64; 2], size: [f64; 2]) -> [f64; 2] {
